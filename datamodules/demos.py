@@ -14,7 +14,7 @@ from torch.utils.data import Dataset
 
 from datamodules.normalization import EFFORTS, POSITIONS, ChannelNormalizer
 from datamodules.transforms import TrajectoryTransform
-from weaklfd.schema import DEMO_ID, IMAGE, IMAGE_SIZE, LABELS, LENGTH, N_JOINTS, T_STEPS, TRAJECTORY, TaskSchema
+from weaklfd.schema import DEMO_ID, IMAGE, IMAGE_SIZE, LABELS, LANDMARKS, LENGTH, N_JOINTS, T_STEPS, TRAJECTORY, TaskSchema
 
 REQUIRED_COLUMNS = ("demo_id", "image", POSITIONS, EFFORTS, "length", "group", "label")  # never sim_*
 
@@ -67,6 +67,8 @@ class DemoDataset(Dataset):
         copies: samples per demonstration, >= 1.
         transform: augmentation of copies 1..copies-1; ``None`` repeats the clean sample.
         seed: base seed of the per-sample generators.
+        landmarks: (N, n_objects, 2) segmented object centres in [-1, 1] (NaN where not found);
+            None: all NaN (a model's scene loss then ignores them).
     """
 
     def __init__(
@@ -79,9 +81,11 @@ class DemoDataset(Dataset):
         copies: int = 1,
         transform: TrajectoryTransform | None = None,
         seed: int = 0,
+        landmarks: Tensor | None = None,
     ) -> None:
         if copies < 1:
             raise ValueError(f"copies must be >= 1, got {copies}")
+        self.landmarks = torch.full((len(demo_ids), 1, 2), float("nan")) if landmarks is None else landmarks
         self.images, self.trajectories, self.labels = images, trajectories, labels
         self.lengths, self.demo_ids = lengths, demo_ids
         self.copies, self.transform, self.seed = copies, transform, seed
@@ -101,6 +105,7 @@ class DemoDataset(Dataset):
             LABELS: self.labels[demo],  # (G,)
             LENGTH: torch.tensor(length, dtype=torch.long),
             DEMO_ID: self.demo_ids[demo],
+            LANDMARKS: self.landmarks[demo],  # (n_objects, 2)
         }
 
 
@@ -115,6 +120,23 @@ def _array(ds: datasets.Dataset, column: str, shape: tuple[int, ...], split: str
     if arr.shape[1:] != shape:
         raise ValueError(f"{split} column {column!r} has per-row shape {arr.shape[1:]}, expected {shape}")
     return arr
+
+
+def segment_landmarks(images: np.ndarray, schema: TaskSchema) -> Tensor:
+    """(N, H, W, 3) uint8 -> (N, n_objects, 2) object centres by colour segmentation (the heuristics'
+    landmark, so it exists for imported recordings too), scaled to [-1, 1]; NaN where not found."""
+    from weaklfd.metrics.segmentation import object_centroid
+
+    colors = [obj.split("_")[0] for obj in schema.objects]
+    out = torch.full((len(images), len(colors), 2), float("nan"))
+    size = torch.tensor([images.shape[2], images.shape[1]], dtype=torch.float32)  # (W, H)
+    for n, image in enumerate(images):
+        for k, color in enumerate(colors):
+            try:
+                out[n, k] = torch.from_numpy(object_centroid(image, color)) / (size - 1) * 2 - 1
+            except ValueError:  # the object is hidden or absent: no target for this row
+                pass
+    return out
 
 
 def decode_split(ds: datasets.Dataset, schema: TaskSchema, normalizer: ChannelNormalizer, split: str) -> dict[str, Tensor]:
@@ -151,4 +173,5 @@ def decode_split(ds: datasets.Dataset, schema: TaskSchema, normalizer: ChannelNo
         "lengths": lengths,
         "demo_ids": demo_ids,
         "flat_labels": label,
+        "landmarks": segment_landmarks(images, schema),  # (N, n_objects, 2)
     }

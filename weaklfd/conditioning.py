@@ -241,6 +241,81 @@ def sample_composition(
     return c
 
 
+def aggregate_gaussian(g: LabelGaussians) -> tuple[Tensor, Tensor]:
+    """Mean (Z,) and covariance (Z, Z) of the aggregate posterior, from the label Gaussians.
+
+    Every training demonstration carries one group's label, so the label Gaussians of all groups,
+    weighted by their counts, form a mixture over the whole training set; its first two moments
+    approximate the aggregate posterior q(c) = E_x q(c | x, i) without another pass over the data.
+    """
+    mask = torch.zeros_like(g.counts, dtype=torch.bool)
+    for j, k in enumerate(g.group_sizes):
+        mask[j, :k] = True
+    w = (g.counts * mask).flatten()  # (G*L,)
+    w = w / w.sum()
+    mu, cov = g.means.flatten(0, 1), g.covariances.flatten(0, 1)  # (G*L, Z), (G*L, Z, Z)
+    mean = (w[:, None] * mu).sum(0)
+    d = mu - mean
+    second = (w[:, None, None] * (cov + d[:, :, None] * d[:, None, :])).sum(0)
+    return mean, (second + second.T) / 2
+
+
+def _specified_axes(g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator) -> tuple[list[int], Tensor]:
+    """The specified groups' axes (index order) and (n, len) draws from their labels' marginals."""
+    axes, values = [], []
+    for j in sorted(spec):
+        g._check_label(j, spec[j])
+        a = g.group_axes[j]
+        mu, var = g.means[j, spec[j], a], g.covariances[j, spec[j], a, a]
+        axes.append(a)
+        values.append(mu + var.sqrt() * _randn(n, 1, like, generator)[:, 0])
+    return axes, torch.stack(values, dim=1)
+
+
+def sample_conditional(g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None) -> Tensor:
+    """(n, Z): each specified axis from its label's marginal (as Algorithm 2), every other axis from
+    the aggregate posterior's Gaussian conditioned on those values.
+
+    Algorithm 2 draws the other axes from the prior, which the trained aggregate posterior need not
+    match (issue 8 measured axis means up to 1.3 and stds 0.5-0.7 against N(0, 1)), and ignores how
+    they co-vary with the specified axes; the conditional keeps both.
+    """
+    mean, cov = aggregate_gaussian(g)
+    axes, values = _specified_axes(g, spec, n, mean, generator)
+    rest = [a for a in range(g.latent_dim) if a not in axes]
+    s_ss, s_rs = cov[axes][:, axes], cov[rest][:, axes]  # (S, S), (R, S)
+    gain = torch.linalg.solve(s_ss, s_rs.T).T  # (R, S): S_rs S_ss^-1
+    cond_mean = mean[rest] + (values - mean[axes]) @ gain.T  # (n, R)
+    cond_cov = cov[rest][:, rest] - gain @ s_rs.T
+    tril = torch.linalg.cholesky((cond_cov + cond_cov.T) / 2 + 1e-6 * torch.eye(len(rest), dtype=cov.dtype))
+    c = mean.new_empty(n, g.latent_dim)
+    c[:, axes] = values
+    c[:, rest] = cond_mean + _randn(n, len(rest), mean, generator) @ tril.T
+    return c
+
+
+def sample_product(g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None) -> Tensor:
+    """(n, Z) from the product of the specified labels' full Gaussians, prod_j N(mu_jl, Sigma_jl).
+
+    The product is the Gaussian whose precision is the sum of the labels' precisions: where every
+    label's demonstrations agree it stays, where one label is sharp it wins. One label: Algorithm 1.
+    """
+    precision, shift = 0, 0
+    for j in sorted(spec):
+        g._check_label(j, spec[j])
+        inv = torch.linalg.inv(g.covariances[j, spec[j]])
+        precision = precision + inv
+        shift = shift + inv @ g.means[j, spec[j]]
+    cov = torch.linalg.inv(precision)
+    mean = cov @ shift
+    tril = torch.linalg.cholesky((cov + cov.T) / 2)
+    return mean + _randn(n, g.latent_dim, mean, generator) @ tril.T
+
+
+SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
+DEFAULT_SAMPLER = "paper"  # provisional: to be chosen from the measurements of issue 8
+
+
 def standard_normal_prior(latent_dim: int) -> Prior:
     """The N(0, I) prior of the VAE and GS models, as ``prior(n, generator) -> (n, Z)``.
 

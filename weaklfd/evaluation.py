@@ -4,10 +4,13 @@ For every test scene and every label, ``num`` trajectories are generated from th
 (Algorithm 1) and judged by the heuristics: accuracy per label (mean and std over the scenes, as the
 paper's Tables 1-2) and, for spatial labels, the landmark MAE of the misclassified trajectories in
 normalised image coordinates (dabbing: dab point to cube; pouring: pour point to the target cup).
-Every composition of one label from each composed group is generated too (Algorithm 2; dabbing:
-force x duration x speed, the paper's figure; pouring: cup x side x amount) and scored as the share
-of trajectories whose composed heuristic labels all match. The landmark is found in the image by
-colour segmentation, as in the paper.
+Every composition of one label from each composed group is generated too (dabbing: force x
+duration x speed, the paper's figure; pouring: cup x side x amount) with every sampler of
+:data:`~weaklfd.conditioning.SAMPLERS` (``paper`` is Algorithm 2; ``composition`` holds the default
+sampler's) and scored as the share of trajectories whose composed heuristic labels all match. The
+landmark is found in the image by colour segmentation, as in the paper. Scene following
+(:mod:`weaklfd.metrics.scene_following`) asks whether, for a fixed spatial label, the generated point
+moves with the object across the test scenes; ``image_code_std`` is ~0 for a model that ignores them.
 
 Beyond the paper, the simulator's ground truth allows disentanglement scores (MIG, SAP, DCI, axis
 purity; :mod:`weaklfd.metrics.disentanglement`) of the posterior-mean codes of the held-out
@@ -29,10 +32,12 @@ import numpy as np
 import torch
 
 from weaklfd.checkpoint import load_module, read_checkpoint
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.disentanglement import disentanglement_scores
+from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroid
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import N_JOINTS, SIM_PREFIX, TaskSchema
@@ -117,21 +122,26 @@ def make_labeler(module) -> HeuristicLabeler:
     return HeuristicLabeler(module.schema.task, module.channel_min[N_JOINTS:], module.channel_max[N_JOINTS:], arm=SerialArmKinematics())
 
 
-def landmark_error(labeler: HeuristicLabeler, positions: torch.Tensor, landmarks: torch.Tensor, target: int) -> torch.Tensor:
-    """(B, T, 7) rad -> (B,) distance in normalised image coordinates (u / W, v / H) from the
-    trajectory's spatial point (dabbing: the dab, the tool's lowest point; pouring: the pour point
-    dropped to the rim height) to the landmark ``target`` (dabbing: the cube; pouring: the cup)."""
+def spatial_points(labeler: HeuristicLabeler, positions: torch.Tensor) -> torch.Tensor:
+    """(B, T, 7) rad -> (B, 2) px: the trajectory's spatial point (dabbing: the dab, the tool's
+    lowest point; pouring: the pour point dropped to the rim height)."""
     q = positions.detach().cpu().double()
     cam = labeler.camera
     if labeler.schema.task == "dabbing":
-        uv = h.dab_pixels(q, labeler.arm, cam)
-    else:
-        pose, tilt = h.pour_pose(q, labeler.arm)
-        point = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3].clone()
-        point[:, 2] = labeler.rim_z
-        uv = cam.project(point)[0]
+        return h.dab_pixels(q, labeler.arm, cam)
+    pose, tilt = h.pour_pose(q, labeler.arm)
+    point = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3].clone()
+    point[:, 2] = labeler.rim_z
+    return cam.project(point)[0]
+
+
+def landmark_error(labeler: HeuristicLabeler, positions: torch.Tensor, landmarks: torch.Tensor, target: int) -> torch.Tensor:
+    """(B, T, 7) rad -> (B,) distance in normalised image coordinates (u / W, v / H) from the
+    trajectory's spatial point (:func:`spatial_points`) to the landmark ``target`` (dabbing: the
+    cube; pouring: the cup)."""
+    cam = labeler.camera
     size = torch.tensor([cam.width, cam.height], dtype=torch.float64)
-    return ((uv - landmarks[target].double()) / size).norm(dim=-1)
+    return ((spatial_points(labeler, positions) - landmarks[target].double()) / size).norm(dim=-1)
 
 
 def _seed(*key: int) -> int:
@@ -175,16 +185,19 @@ def single_label_scores(module, labeler, scenes: list[Scene], num: int, seed: in
 
 
 @torch.no_grad()
-def composition_scores(module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None) -> dict:
+def composition_scores(
+    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER
+) -> dict:
     """{"w1 w2 w3": {acc_mean, acc_std, acc_per_scene}}: the share of trajectories generated from a
-    composition (Algorithm 2) whose composed heuristic labels all match it."""
+    composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it."""
     schema = module.schema
     groups = [schema.group_index(name) for name in COMPOSED_GROUPS[schema.task]]
     out = {}
     for combo in itertools.product(*(range(len(schema.groups[j].labels)) for j in groups)):
         accs = []
         for k, scene in enumerate(scenes):
-            gen = module.generate(scene.image, dict(zip(groups, combo)), num, seed=_seed(seed, 7919, k, *combo))
+            spec = dict(zip(groups, combo))
+            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler)
             pred = labeler(gen["positions"].double(), gen["efforts"], scene.landmarks[None].expand(num, -1, -1))
             accs.append(float((pred[:, groups] == torch.tensor(combo)).all(dim=1).float().mean()))
             if progress:
@@ -193,6 +206,55 @@ def composition_scores(module, labeler, scenes: list[Scene], num: int, seed: int
         name = " ".join(schema.groups[j].labels[l] for j, l in zip(groups, combo))
         out[name] = {"acc_mean": mean, "acc_std": std, "acc_per_scene": accs}
     return out
+
+
+def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.ndarray]:
+    """{(group, label): (2,) px} mean offset of the spatial point from its landmark over the
+    demonstrations whose true label is that one (the label's expected side)."""
+    schema = module.schema
+    positions, _ = module.denormalize(demos.trajectories)
+    points = spatial_points(labeler, positions).numpy()  # (N, 2)
+    colors = [obj.split("_")[0] for obj in schema.objects]
+    landmarks = np.stack([np.stack([object_centroid(img, c) for c in colors]) for img in demos.raw_images])  # (N, O, 2)
+    out = {}
+    for j, group in enumerate(schema.groups):
+        if group.modality != SPATIAL:
+            continue
+        for l in range(len(group.labels)):
+            rows = demos.true_labels[:, j] == l
+            target = 0 if len(schema.objects) == 1 else l
+            out[(j, l)] = (points[rows] - landmarks[rows, target]).mean(0) if rows.any() else np.zeros(2)
+    return out
+
+
+@torch.no_grad()
+def scene_following_scores(module, labeler, scenes: list[Scene], train: Demos, num: int, seed: int, progress: Progress | None = None) -> dict:
+    """:func:`~weaklfd.metrics.scene_following.scene_following` of every spatial label over the
+    held-out scenes, and the means over them (``corr``, ``offset_error``).
+
+    Every scene gets the same latent draws (one seed per label), so the generated points differ
+    between scenes only through the image code: a model that ignores the scene scores ``corr`` 0.
+    """
+    schema = module.schema
+    expected = expected_offsets(module, labeler, train)
+    size = (labeler.camera.width, labeler.camera.height)
+    per_label = {}
+    for (j, l), offset in expected.items():
+        target = 0 if len(schema.objects) == 1 else l
+        points = []
+        for scene in scenes:
+            gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l))
+            points.append(spatial_points(labeler, gen["positions"]).mean(0).numpy())
+            if progress:
+                progress(num)
+        landmarks = np.stack([scene.landmarks[target].numpy() for scene in scenes])
+        per_label[schema.groups[j].labels[l]] = {**scene_following(np.stack(points), landmarks, offset, size), "expected_offset_px": offset}
+    values = list(per_label.values())
+    return {
+        "corr": float(np.mean([v["corr"] for v in values])),
+        "offset_error": float(np.mean([v["offset_error"] for v in values])),
+        "per_label": per_label,
+    }
 
 
 @torch.no_grad()
@@ -205,6 +267,14 @@ def posterior_codes(module, demos: Demos, seed: int = 0, batch: int = 64) -> tor
         _, mean, logvar = module.encode(demos.images[start : start + batch], demos.trajectories[start : start + batch])
         codes.append(module.regularizer.posterior(mean, logvar, POSTERIOR_SAMPLES, module.global_step, generator).mean(1))
     return torch.cat(codes)
+
+
+@torch.no_grad()
+def image_code_std(module, demos: Demos, batch: int = 64) -> float:
+    """Std of the image code across the demonstrations' scenes, mean over its dimensions (~0: the
+    model ignores the scene)."""
+    codes = torch.cat([module.image_encoder(demos.images[k : k + batch]) for k in range(0, len(demos.images), batch)])
+    return float(codes.std(0).mean())
 
 
 @torch.no_grad()
@@ -233,7 +303,8 @@ def variant_name(hparams: dict) -> str:
 def work_units(schema: TaskSchema, scenes: int, num: int) -> int:
     """Trajectories the evaluation generates (for a progress bar's total)."""
     combos = math.prod(len(schema.groups[schema.group_index(g)].labels) for g in COMPOSED_GROUPS[schema.task])
-    return scenes * num * (len(schema.labels) + combos)
+    spatial = sum(len(g.labels) for g in schema.groups if g.modality == SPATIAL)
+    return scenes * num * (len(schema.labels) + combos * len(SAMPLERS) + spatial)
 
 
 def evaluate_model(
@@ -272,7 +343,8 @@ def evaluate_model(
     if on_start:
         on_start(work_units(schema, len(scenes), num))
     single = single_label_scores(module, labeler, scenes, num, seed, progress)
-    composition = composition_scores(module, labeler, scenes, num, seed, progress)
+    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name) for name in SAMPLERS}
+    following = scene_following_scores(module, labeler, scenes, train, num, seed, progress)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
     scores = disentanglement_scores(codes_test.numpy(), test.true_labels, codes_train.numpy(), train.true_labels, axes, seed)
@@ -289,8 +361,12 @@ def evaluate_model(
             "checkpoint_sha256": checkpoint_sha256(ckpt),
         },
         "single": single,
-        "composition": composition,
+        "composition": by_sampler[DEFAULT_SAMPLER],
+        "sampler": DEFAULT_SAMPLER,
+        "composition_by_sampler": by_sampler,
         "composition_groups": list(COMPOSED_GROUPS[schema.task]),
+        "scene_following": following,
+        "image_code_std": image_code_std(module, train),
         "disentanglement": scores,
         "reconstruction_mse": reconstruction_mse(module, test, codes_test),
         "num": num,

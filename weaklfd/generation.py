@@ -55,6 +55,7 @@ def generate_files(
     out_dir: str | Path = "generated",
     seed: int = 0,
     rate_hz: float = 10.0,
+    sampler: str | None = None,
 ) -> dict[str, Path]:
     """Load a model, read the scene and the specification, generate ``num`` trajectories, write them.
 
@@ -68,7 +69,13 @@ def generate_files(
         out_dir: folder for the outputs (created if missing).
         seed: seed of the latent draws.
         rate_hz: control rate that maps steps to time from start (the paper gives none).
+        sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
     """
+    from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
+
+    sampler = DEFAULT_SAMPLER if sampler is None else sampler
+    if sampler not in SAMPLERS:
+        raise WeakLFDError(f"--sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
     if not 1 <= num <= MAX_NUM:
         raise WeakLFDError(f"--num must be between 1 and {MAX_NUM}, got {num}")
     if not (math.isfinite(rate_hz) and rate_hz > 0):
@@ -80,7 +87,7 @@ def generate_files(
     image = read_scene_image(image_path)
     words = parse_spec(spec, module.schema)
     indices = spec_to_indices(words, module.schema)
-    out = module.generate(torch.from_numpy(image).permute(2, 0, 1).float() / 255.0, indices, num, seed)
+    out = module.generate(torch.from_numpy(image).permute(2, 0, 1).float() / 255.0, indices, num, seed, sampler=sampler)
     positions, efforts = out["positions"].numpy(), out["efforts"].numpy()
     time_s = np.arange(positions.shape[1]) / rate_hz
 
@@ -96,6 +103,7 @@ def generate_files(
         "spec": spec,
         "labels": words,
         "seed": seed,
+        "sampler": sampler,
         "rate_hz": rate_hz,
         "joint_names": list(JOINT_NAMES),
         "units": {"positions": "rad", "efforts": "N m", "time_from_start": "s"},

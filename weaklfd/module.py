@@ -18,13 +18,23 @@ import lightning as L
 import numpy as np
 import torch
 
-from weaklfd.conditioning import LabelGaussians, sample_composition, sample_single
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_product, sample_single
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.nn.heads import masked_cross_entropy
-from weaklfd.schema import IMAGE, LABELS, N_JOINTS, TRAJECTORY, task_schema
+from weaklfd.nn.keypoints import KeypointImageEncoder
+from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc")
+
+
+def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
+    """Squared error of (B, 2 * O) predicted object positions against (B, O, 2) segmented ones,
+    summed over coordinates and averaged over the objects that were found (0 if none)."""
+    target = landmarks.reshape(len(landmarks), -1)  # (B, 2 * O), NaN where an object was not found
+    found = torch.isfinite(target)
+    err = torch.where(found, predicted - torch.nan_to_num(target), torch.zeros_like(predicted)).pow(2)
+    return err.sum() / (found.sum() / 2).clamp(min=1)
 
 
 class WeakLabelModule(L.LightningModule):
@@ -42,6 +52,15 @@ class WeakLabelModule(L.LightningModule):
         trajectory_code_dim: |tau| (paper: 32).
         alpha: weight of the trajectory MSE.
         beta: weight of the regulariser's term.
+        beta_unaligned: weight of the KL of the latent axes tied to no concept group (default:
+            ``beta``); larger is a tighter information bottleneck there, so what the labels' axes
+            and the image code carry is not duplicated on free axes (Gaussian families only).
+        image_encoder: ``conv`` (the paper's table) or ``keypoints`` (a spatial-softmax encoder,
+            :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
+        scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
+            segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
+        decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
+        time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
         lr: Adam learning rate of the autoencoder.
         betas: Adam betas.
@@ -64,6 +83,11 @@ class WeakLabelModule(L.LightningModule):
         alpha: float = 1.0,
         beta: float = 0.1,
         gamma: float = 10.0,
+        beta_unaligned: float | None = None,
+        image_encoder: str = "conv",
+        scene_weight: float = 0.0,
+        decoder_width: int = 20,
+        time_features: int = 0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -84,13 +108,26 @@ class WeakLabelModule(L.LightningModule):
         if max(group_axes) >= latent_dim:
             raise ValueError(f"group axes {group_axes} do not fit in a latent of {latent_dim} dimensions")
         steps, channels = trajectory_shape
-        self.image_encoder = ImageEncoder(image_code_dim)
+        encoders = {"conv": ImageEncoder, "keypoints": KeypointImageEncoder}
+        if image_encoder not in encoders:
+            raise ValueError(f"image_encoder must be one of {', '.join(encoders)}, got {image_encoder!r}")
+        self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
-        self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(20, 20, channels))
+        self.decoder = TCNDecoder(
+            latent_dim + image_code_dim, steps, channels=(decoder_width, decoder_width, channels), time_features=time_features
+        )
         self.heads = LabelHeads(group_sizes, group_axes)
+        if scene_weight > 0:  # i -> (u, v) of every object, the target of the scene loss
+            self.scene_head = torch.nn.Linear(image_code_dim, 2 * len(self.schema.objects))
         self.regularizer = regularizer if regularizer is not None else GaussianKL()
         self.regularizer.build(latent_dim, group_sizes, group_axes)
+        if beta_unaligned is not None:
+            if beta <= 0:
+                raise ValueError(f"beta_unaligned needs beta > 0 (it is set relative to it), got beta {beta}")
+            weights = torch.full((latent_dim,), beta_unaligned / beta)
+            weights[group_axes] = 1.0
+            self.regularizer.set_axis_weights(weights)
         self.automatic_optimization = not self.regularizer.adversarial
         # state that travels in every checkpoint: the data's channel ranges and the label Gaussians
         n_labels = max(group_sizes)
@@ -129,9 +166,17 @@ class WeakLabelModule(L.LightningModule):
         out = self(batch[IMAGE], batch[TRAJECTORY], self._noise(stage, batch_idx))
         mse = (out["recon"] - batch[TRAJECTORY]).pow(2).sum(dim=(1, 2)).mean()
         ce = masked_cross_entropy(out["logits"], batch[LABELS])
+        if "group_logits" in out:  # GS: supervise q(y_j | x, i) itself, not only the head reading c_j
+            ce = ce + masked_cross_entropy(out["group_logits"], batch[LABELS])
         hp = self.hparams
         loss = hp.alpha * mse + hp.beta * out["reg"] + hp.gamma * ce
         logs = {f"{stage}/loss": loss, f"{stage}/mse": mse, f"{stage}/reg": out["reg"], f"{stage}/ce": ce}
+        if hp.get("scene_weight", 0.0) > 0:
+            scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])
+            loss = loss + hp.scene_weight * scene
+            logs.update({f"{stage}/loss": loss, f"{stage}/scene": scene})
+        if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
+            logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
             logs[f"{stage}/tau"] = torch.tensor(out["tau"])
         pred = torch.stack([lg.argmax(-1) for lg in out["logits"]], dim=1)  # (B, G)
@@ -254,20 +299,29 @@ class WeakLabelModule(L.LightningModule):
         return x[..., :N_JOINTS], x[..., N_JOINTS:]
 
     @torch.no_grad()
-    def generate(self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0) -> dict[str, torch.Tensor]:
+    def generate(
+        self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER
+    ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a user specification (Algorithms 1 and 2 of the paper).
 
         Args:
             image: (3, H, W) float in [0, 1].
             spec: group index -> label index within the group. One label: every latent dimension is
                 drawn from that label's Gaussian (Algorithm 1). Several: each specified group's axis
-                from its label's Gaussian, the prior elsewhere (Algorithm 2). None: the prior.
+                from its label's Gaussian, the prior elsewhere (Algorithm 2, ``sampler="paper"``).
+                None: the prior.
             n: trajectories to draw.
             seed: seed of the latent draws.
+            sampler: how a composition (several labels) is sampled, one of
+                :data:`~weaklfd.conditioning.SAMPLERS`: ``paper`` (Algorithm 2), ``conditional``
+                (the other axes from the aggregate posterior given the specified ones), ``product``
+                (the product of the labels' Gaussians).
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
         """
+        if sampler not in SAMPLERS:
+            raise ValueError(f"unknown sampler {sampler!r}; samplers are: {', '.join(SAMPLERS)}")
         if spec and not self.has_label_gaussians:
             raise RuntimeError("this model has no label Gaussians yet: train it at least one epoch")
         was_training = self.training
@@ -276,8 +330,12 @@ class WeakLabelModule(L.LightningModule):
         if len(spec) == 1:
             (group, label), = spec.items()
             c = sample_single(self.label_gaussians, group, label, n, generator)
-        else:
+        elif sampler == "paper" or not spec:
             c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator)
+        elif sampler == "conditional":
+            c = sample_conditional(self.label_gaussians, spec, n, generator)
+        else:
+            c = sample_product(self.label_gaussians, spec, n, generator)
         c = c.to(self.device, self.channel_min.dtype)
         i = self.image_encoder(image[None].to(self.device, c.dtype)).expand(n, -1)
         normalized = self.decode(c, i)

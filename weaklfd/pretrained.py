@@ -206,7 +206,9 @@ class WeakLabelModel(
         """A specification in words as group -> label (see :func:`weaklfd.spec.parse_spec`)."""
         return parse_spec(spec, self.schema)
 
-    def generate(self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0) -> GeneratedTrajectories:
+    def generate(
+        self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0, sampler: str | None = None
+    ) -> GeneratedTrajectories:
         """Trajectories for a scene and a specification (the paper's Algorithms 1 and 2).
 
         Args:
@@ -216,13 +218,19 @@ class WeakLabelModel(
             num: trajectories to draw.
             seed: seed of the latent draws (the same seed gives the same trajectories).
             rate_hz: control rate that maps steps to time from start in the JSON.
+            sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
         """
+        from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
+
+        sampler = DEFAULT_SAMPLER if sampler is None else sampler
+        if sampler not in SAMPLERS:
+            raise WeakLFDError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
         if int(num) < 1:
             raise WeakLFDError(f"num must be at least 1, got {num}")
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)
         indices = spec_to_indices(words, self.schema)
         tensor, rgb = _to_image_tensor(image)
-        out = self.module.generate(tensor, indices, int(num), int(seed))
+        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler)
         return GeneratedTrajectories(
             task=self.task,
             spec=spec if isinstance(spec, str) else ", ".join(words.values()),

@@ -36,6 +36,7 @@ TRAJECTORY = "trajectory"  # (B, T, 14) normalised to [-1, 1]: 7 positions then 
 LABELS = "labels"  # (B, G) long, -1 where the group has no label
 LENGTH = "length"  # (B,) long, true length before padding
 DEMO_ID = "demo_id"  # (B,) long, the source demonstration
+LANDMARKS = "landmarks"  # (B, n_objects, 2) float: segmented object centres (u, v) in [-1, 1], NaN if unseen
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from datamodules.datamodule import WeakLabelDataModule, is_hub_id
 from datamodules.demos import split_by_demo
 from datamodules.normalization import ChannelNormalizer
 from weaklfd.errors import DatasetError
-from weaklfd.schema import DABBING, DEMO_ID, IMAGE, LABELS, LENGTH, SIM_PREFIX, T_STEPS, TRAJECTORY
+from weaklfd.schema import DABBING, DEMO_ID, IMAGE, LABELS, LANDMARKS, LENGTH, SIM_PREFIX, T_STEPS, TRAJECTORY
 
 PER_LABEL, N_TEST = 2, 10
 N_TRAIN = PER_LABEL * len(DABBING.labels)  # 20
@@ -180,13 +180,15 @@ def test_label_targets_one_group_within_range(dm):
 def test_batch_keys_dtypes_shapes(dm):
     for loader in (dm.train_dataloader(), dm.val_dataloader(), dm.test_dataloader()):
         batch = next(iter(loader))
-        assert set(batch) == {IMAGE, TRAJECTORY, LABELS, LENGTH, DEMO_ID}
+        assert set(batch) == {IMAGE, TRAJECTORY, LABELS, LENGTH, DEMO_ID, LANDMARKS}
         assert batch[IMAGE].dtype == torch.float32 and batch[IMAGE].shape == (4, 3, 128, 128)
         assert 0 <= batch[IMAGE].min() and batch[IMAGE].max() <= 1
         assert batch[TRAJECTORY].dtype == torch.float32 and batch[TRAJECTORY].shape == (4, 240, 14)
         assert batch[LABELS].dtype == torch.long and batch[LABELS].shape == (4, 5)
         assert batch[LENGTH].dtype == torch.long and batch[LENGTH].shape == (4,)
         assert batch[DEMO_ID].dtype == torch.long and batch[DEMO_ID].shape == (4,)
+        assert batch[LANDMARKS].shape == (4, 1, 2)  # dabbing: the cube, segmented, in [-1, 1]
+        assert torch.isfinite(batch[LANDMARKS]).all() and batch[LANDMARKS].abs().max() <= 1
 
 
 def test_image_matches_source(dm, raw):

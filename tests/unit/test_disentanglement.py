@@ -105,3 +105,16 @@ def test_bad_inputs():
         mig(np.zeros((5, 2)), np.zeros((4, 1)))
     with pytest.raises(ValueError):
         mig(np.full((5, 2), np.nan), np.zeros((5, 1)))
+
+
+def test_axis_purity_is_corrected_for_chance_on_few_demonstrations():
+    """A perfectly aligned code on 50 demonstrations and five binary factors: the plug-in MI's
+    upward bias made every axis look half about the other factors; the chance correction does not."""
+    rng = np.random.default_rng(0)
+    f = rng.integers(0, 2, size=(50, 5)).astype(float)
+    aligned = np.c_[f + 0.3 * rng.standard_normal((50, 5)), rng.standard_normal((50, 3))]
+    assert axis_purity(aligned, f, [0, 1, 2, 3, 4], permutations=0).max() < 0.5
+    corrected = axis_purity(aligned, f, [0, 1, 2, 3, 4])
+    assert corrected.mean() > 0.85 and corrected.min() > 0.6
+    mixed = np.c_[f + f[:, [1, 2, 3, 4, 0]] + 0.3 * rng.standard_normal((50, 5)), rng.standard_normal((50, 3))]
+    assert 0.25 < axis_purity(mixed, f, [0, 1, 2, 3, 4]).mean() < 0.65  # two factors per axis: about 1/2

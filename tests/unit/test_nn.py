@@ -106,3 +106,27 @@ def test_gumbel_axes_carry_group_codes_and_kl_is_zero_for_uniform_logits():
     assert extra["tau"] == 1.0
     prior = reg.prior(100, torch.Generator().manual_seed(0))
     assert set(prior[:, :5].flatten().tolist()) <= {-1.0, 1.0}
+
+
+def test_keypoint_encoder_finds_a_red_square():
+    from weaklfd.nn.keypoints import SpatialSoftmax
+
+    maps = torch.full((2, 1, 32, 32), -20.0)
+    maps[0, 0, 8, 24] = 20.0  # row 8, column 24
+    maps[1, 0, 30, 2] = 20.0
+    uv = SpatialSoftmax()(maps)  # (B, 2K): u then v
+    assert torch.allclose(uv[0], torch.tensor([24 / 31 * 2 - 1, 8 / 31 * 2 - 1]), atol=1e-3)
+    assert torch.allclose(uv[1], torch.tensor([2 / 31 * 2 - 1, 30 / 31 * 2 - 1]), atol=1e-3)
+    from weaklfd.nn.keypoints import KeypointImageEncoder
+
+    assert KeypointImageEncoder(code_dim=4)(torch.rand(3, 3, 128, 128)).shape == (3, 4)
+
+
+def test_axis_weights_scale_each_axis_kl():
+    reg = GaussianKL()
+    reg.build(4, [2], [0])
+    mean = torch.ones(3, 4)
+    _, kl, _ = reg.sample(mean, torch.zeros(3, 4), 0, torch.Generator().manual_seed(0))
+    reg.set_axis_weights(torch.tensor([1.0, 10.0, 10.0, 10.0]))
+    _, weighted, _ = reg.sample(mean, torch.zeros(3, 4), 0, torch.Generator().manual_seed(0))
+    assert float(kl) == pytest.approx(4 * 0.5) and float(weighted) == pytest.approx(31 * 0.5)

@@ -21,6 +21,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--num", type=int, default=5, help="trajectories to generate, 1 .. 1000 (default 5)")
     p.add_argument("--out", default="generated", help="output folder (default generated/)")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the latent draws, 0 .. 2**32-1")
+    p.add_argument("--sampler", default=None, help="how a composition of labels is sampled: paper (Algorithm 2), "
+                   "conditional or product (default: the project's measured choice)")
     p.add_argument("--rate-hz", type=float, default=10.0, help="control rate for time from start, > 0 (default 10)")
     p.set_defaults(run=run)
 
@@ -28,7 +30,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from weaklfd.generation import generate_files
 
-    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz)
+    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler)
     console = Console()
     for kind, path in paths.items():
         console.print(f"wrote {kind}: {path}")

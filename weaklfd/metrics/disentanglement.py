@@ -15,7 +15,10 @@ project's: codes are (N, Z) and factors (N, K), one row per demonstration.
   over the factors, completeness = 1 - entropy of each factor's importances over the axes,
   informativeness = held-out accuracy.
 - ``axis_purity`` (ours): for the axis tied to a factor, the share of its mutual information with
-  all factors that is about its own factor.
+  all factors that is about its own factor, each mutual information corrected for chance (minus its
+  mean under shuffled factors): the plug-in estimate on 20 bins is biased upwards by about
+  (bins - 1)(classes - 1) / 2N nats, so on 50 demonstrations a perfectly aligned axis read 0.34-0.47
+  against five binary factors, and it now reads 0.7-1.0.
 """
 
 from __future__ import annotations
@@ -228,17 +231,23 @@ def dci(
     return {"disentanglement": d, "completeness": c, "informativeness": test_acc}
 
 
-def axis_purity(codes: np.ndarray, factors: np.ndarray, axes: list[int], num_bins: int = NUM_BINS) -> np.ndarray:
-    """(K,) for factor k, MI(c_a; v_k) / sum_j MI(c_a; v_j) with a = ``axes[k]``, the axis tied to it.
+def axis_purity(
+    codes: np.ndarray, factors: np.ndarray, axes: list[int], num_bins: int = NUM_BINS, permutations: int = 100, seed: int = 0
+) -> np.ndarray:
+    """(K,) for factor k, MI*(c_a; v_k) / sum_j MI*(c_a; v_j) with a = ``axes[k]``, the axis tied to it,
+    where MI* is the mutual information minus its mean over ``permutations`` shuffles of the factor
+    (its value by chance), floored at 0.
 
     1 means the aligned axis carries information about its own factor only; 1/K that it is as
-    informative about every factor. NaN where the axis carries no information at all.
+    informative about every factor. NaN where the axis carries no information beyond chance.
 
     Args:
         codes: (N, Z) latent codes.
         factors: (N, K) ground-truth factors (discretised as in :func:`mig`).
         axes: the code axis tied to each factor (a task schema's group axes).
         num_bins: histogram bins per code axis.
+        permutations: shuffles that estimate the chance level (0: the plug-in estimate, uncorrected).
+        seed: seed of the shuffles.
 
     Example:
         >>> rng = np.random.default_rng(0)
@@ -250,12 +259,17 @@ def axis_purity(codes: np.ndarray, factors: np.ndarray, axes: list[int], num_bin
     factors_d = discrete_factors(factors, num_bins)
     if len(axes) != factors_d.shape[1] or any(not 0 <= a < codes_d.shape[1] for a in axes):
         raise ValueError(f"axes {list(axes)} must name one code axis (of {codes_d.shape[1]}) per factor ({factors_d.shape[1]})")
-    m = mutual_information(codes_d, factors_d)  # (Z, K)
+    codes_d = codes_d[:, list(axes)]  # (N, K): only the aligned axes are needed
+    m = mutual_information(codes_d, factors_d)  # (K, K): aligned axis of factor k x factor j
+    if permutations > 0:
+        rng = np.random.default_rng(seed)
+        chance = np.mean([mutual_information(codes_d, factors_d[rng.permutation(len(factors_d))]) for _ in range(permutations)], axis=0)
+        m = np.clip(m - chance, 0.0, None)
     out = np.full(len(axes), np.nan)
-    for k, a in enumerate(axes):
-        total = m[a].sum()
+    for k in range(len(axes)):
+        total = m[k].sum()
         if total > 1e-12:
-            out[k] = m[a, k] / total
+            out[k] = m[k, k] / total
     return out
 
 
@@ -263,8 +277,9 @@ def disentanglement_scores(
     codes: np.ndarray, factors: np.ndarray, codes_fit: np.ndarray, factors_fit: np.ndarray, axes: list[int], seed: int = 0
 ) -> dict:
     """Every score of this module for one model, for discrete factors (e.g. the true label of every
-    concept group): MIG and purity on the held-out codes; SAP (one-axis linear SVMs) and DCI
-    (gradient-boosted trees) fitted on ``codes_fit`` and scored on the held-out codes.
+    concept group): MIG on the held-out codes; axis purity on all of them (held-out and fit: a
+    property of the encoder, and 50 held-out demonstrations alone leave it noisy); SAP (one-axis
+    linear SVMs) and DCI (gradient-boosted trees) fitted on ``codes_fit`` and scored on the held-out codes.
 
     Args:
         codes: (N, Z) held-out codes.
@@ -287,5 +302,5 @@ def disentanglement_scores(
         "dci_disentanglement": scores["disentanglement"],
         "dci_completeness": scores["completeness"],
         "dci_informativeness": scores["informativeness"],
-        "axis_purity": axis_purity(codes, factors, axes),
+        "axis_purity": axis_purity(np.concatenate([codes_fit, codes]), np.concatenate([factors_fit, factors]), axes, seed=seed),
     }

@@ -10,6 +10,8 @@ One class per model family, chosen in the recipe (``model.init_args.regularizer`
   Gaussian as in the VAE.
 
 All return a regularisation loss already reduced as sum over latent dimensions, mean over the batch.
+Where the term is a sum over axes (the KLs), each axis' share is scaled by ``axis_weights`` (ones
+unless the module sets them: a stronger information bottleneck on the axes tied to no concept).
 """
 
 from __future__ import annotations
@@ -45,6 +47,12 @@ class LatentRegularizer(nn.Module):
         self.latent_dim = latent_dim
         self.group_sizes = list(group_sizes)
         self.group_axes = list(group_axes)
+        # not persistent: derived from the module's hyper-parameters, so older checkpoints still load
+        self.register_buffer("axis_weights", torch.ones(latent_dim), persistent=False)
+
+    def set_axis_weights(self, weights: torch.Tensor) -> None:
+        """(Z,) relative weight of each axis' KL (no effect on the adversarial family)."""
+        self.axis_weights.copy_(torch.as_tensor(weights, dtype=self.axis_weights.dtype))
 
     def sample(
         self, mean: torch.Tensor, logvar: torch.Tensor, step: int, generator: torch.Generator | None = None
@@ -78,7 +86,7 @@ class GaussianKL(LatentRegularizer):
 
     def sample(self, mean, logvar, step, generator=None):
         c = mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator)
-        return c, gaussian_kl(mean, logvar).sum(-1).mean(), {}
+        return c, (gaussian_kl(mean, logvar) * self.axis_weights).sum(-1).mean(), {}
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
@@ -89,7 +97,8 @@ class GaussianKL(LatentRegularizer):
 
 
 class AdversarialUniform(LatentRegularizer):
-    """AAE with a uniform prior U(low, high)^Z and a discriminator on c.
+    """AAE with a uniform prior U(low, high)^Z and a discriminator on c (``axis_weights`` unused:
+    the adversarial term is not a sum over axes).
 
     Args:
         hidden: widths of the discriminator's hidden layers.
@@ -154,12 +163,17 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         anneal_rate: tau(step) = max(tau_min, tau_start * exp(-anneal_rate * step)); a pure function
             of the global step, so it survives checkpoints and resumes.
         hard: straight-through one-hot samples in the forward pass.
+        label_logits: the weak labels also supervise the categoricals' logits q(y_j | x, i) (their
+            cross-entropy is added to the heads'); False: only the heads on c_j, as the paper's loss.
     """
 
-    def __init__(self, tau_start: float = 1.0, tau_min: float = 0.5, anneal_rate: float = 3e-4, hard: bool = False):
+    def __init__(
+        self, tau_start: float = 1.0, tau_min: float = 0.5, anneal_rate: float = 3e-4, hard: bool = False, label_logits: bool = True
+    ):
         super().__init__()
         self.tau_start, self.tau_min, self.anneal_rate, self.hard = tau_start, tau_min, anneal_rate, hard
-        self.init_args = {"tau_start": tau_start, "tau_min": tau_min, "anneal_rate": anneal_rate, "hard": hard}
+        self.label_logits = label_logits
+        self.init_args = {"tau_start": tau_start, "tau_min": tau_min, "anneal_rate": anneal_rate, "hard": hard, "label_logits": label_logits}
 
     def build(self, latent_dim, group_sizes, group_axes):
         super().build(latent_dim, group_sizes, group_axes)
@@ -197,9 +211,11 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         logits = self._logits(mean, logvar)
         onehots = [self._relaxed(lg, tau, lg.shape, generator) for lg in logits]
         c = self._embed(mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator), onehots)
-        kl_gauss = (gaussian_kl(mean, logvar) * self.continuous).sum(-1)  # (B,)
+        kl_gauss = (gaussian_kl(mean, logvar) * self.continuous * self.axis_weights).sum(-1)  # (B,)
         kl_cat = sum((lg.softmax(-1) * (lg.log_softmax(-1) + math.log(lg.shape[-1]))).sum(-1) for lg in logits)
-        return c, (kl_gauss + kl_cat).mean(), {"tau": tau}
+        # the categoricals are the groups' label variables: the module's weak-label loss reads them too
+        extra = {"tau": tau, "group_logits": logits} if self.label_logits else {"tau": tau}
+        return c, (kl_gauss + kl_cat).mean(), extra
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)

@@ -62,6 +62,10 @@ class TCNDecoder(nn.Module):
         dilations: dilation of each block.
         kernel_size: kernel of every convolution.
         dropout: dropout inside the blocks.
+        time_features: pairs sin(2^k pi t), cos(2^k pi t), k < time_features, appended to the time
+            channel (Fourier features, Tancik et al. 2020): a press that starts, holds and ends at
+            code-dependent steps is then a simple function of the input, not one the small
+            convolutions must build from a ramp. 0 (the paper) adds none.
     """
 
     def __init__(
@@ -72,21 +76,25 @@ class TCNDecoder(nn.Module):
         dilations: tuple[int, ...] = (1, 2, 4),
         kernel_size: int = 5,
         dropout: float = 0.0,
+        time_features: int = 0,
     ):
         super().__init__()
         if len(channels) != len(dilations):
             raise ValueError(f"{len(channels)} block widths but {len(dilations)} dilations")
-        blocks, c_in = [], in_dim + 1
+        blocks, c_in = [], in_dim + 1 + 2 * time_features
         for k, (c_out, d) in enumerate(zip(channels, dilations)):
             last = k == len(channels) - 1
             blocks.append(TemporalBlock(c_in, c_out, kernel_size, d, dropout, final_activation=not last))
             c_in = c_out
         self.blocks = nn.Sequential(*blocks)
         self.steps = steps
-        self.register_buffer("time", torch.arange(1, steps + 1, dtype=torch.float32) / steps, persistent=False)
+        t = torch.arange(1, steps + 1, dtype=torch.float32) / steps  # (T,)
+        angles = torch.pi * 2.0 ** torch.arange(time_features, dtype=torch.float32)[:, None] * t  # (F, T)
+        time = torch.cat([t[None], angles.sin(), angles.cos()])  # (1 + 2F, T)
+        self.register_buffer("time", time, persistent=False)
 
     def forward(self, code: torch.Tensor) -> torch.Tensor:
         """(B, Z + I) -> (B, T, C)."""
         tiled = code[:, :, None].expand(-1, -1, self.steps)  # (B, Z + I, T)
-        time = self.time.to(code.dtype)[None, None, :].expand(code.shape[0], 1, -1)  # (B, 1, T)
+        time = self.time.to(code.dtype)[None].expand(code.shape[0], -1, -1)  # (B, 1 + 2F, T)
         return self.blocks(torch.cat([tiled, time], dim=1)).transpose(1, 2)  # (B, T, C)

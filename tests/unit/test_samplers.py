@@ -1,0 +1,67 @@
+"""The composition samplers beside Algorithm 2: the aggregate-posterior conditional and the product."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from weaklfd.conditioning import LabelGaussians, aggregate_gaussian, sample_conditional, sample_product, sample_single
+
+
+def _gaussians(seed: int = 0) -> LabelGaussians:
+    gen = torch.Generator().manual_seed(seed)
+    means = torch.randn(3, 2, 4, generator=gen, dtype=torch.float64)
+    a = torch.randn(3, 2, 4, 4, generator=gen, dtype=torch.float64)
+    covs = a @ a.transpose(-1, -2) / 4 + 0.1 * torch.eye(4, dtype=torch.float64)
+    return LabelGaussians(means, covs, torch.tensor([[10.0, 30.0], [20.0, 20.0], [5.0, 35.0]], dtype=torch.float64), (2, 2, 2), (0, 1, 2))
+
+
+def test_aggregate_gaussian_is_the_moment_match_of_the_weighted_mixture():
+    g = _gaussians()
+    mean, cov = aggregate_gaussian(g)
+    gen = torch.Generator().manual_seed(1)
+    draws = []
+    for j in range(3):
+        for l in range(2):  # a draw count proportional to each label's weight
+            draws.append(sample_single(g, j, l, int(g.counts[j, l]) * 400, gen))
+    x = torch.cat(draws)
+    assert torch.allclose(mean, x.mean(0), atol=0.03)
+    assert torch.allclose(cov, torch.cov(x.T), atol=0.06)
+
+
+def test_conditional_keeps_the_specified_marginals_and_conditions_the_rest():
+    g = _gaussians()
+    spec = {0: 1, 2: 0}
+    c = sample_conditional(g, spec, 40000, torch.Generator().manual_seed(0))
+    for j, l in spec.items():
+        a = g.group_axes[j]
+        assert float(c[:, a].mean()) == pytest.approx(float(g.means[j, l, a]), abs=0.03)
+        assert float(c[:, a].var()) == pytest.approx(float(g.covariances[j, l, a, a]), rel=0.05)
+    # the free axes follow the aggregate's regression on the specified ones
+    mean, cov = aggregate_gaussian(g)
+    s, r = [0, 2], [1, 3]
+    gain = torch.linalg.solve(cov[s][:, s], cov[s][:, r]).T  # (R, S)
+    pred = mean[r] + (c[:, s] - mean[s]) @ gain.T
+    assert torch.allclose((c[:, r] - pred).mean(0), torch.zeros(2, dtype=torch.float64), atol=0.03)
+
+
+def test_product_of_gaussians_matches_the_closed_form_and_one_label_is_algorithm_1():
+    g = _gaussians()
+    c = sample_product(g, {0: 0, 1: 1}, 60000, torch.Generator().manual_seed(0))
+    p0, p1 = torch.linalg.inv(g.covariances[0, 0]), torch.linalg.inv(g.covariances[1, 1])
+    cov = torch.linalg.inv(p0 + p1)
+    mean = cov @ (p0 @ g.means[0, 0] + p1 @ g.means[1, 1])
+    assert torch.allclose(c.mean(0), mean, atol=0.03)
+    assert torch.allclose(torch.cov(c.T), cov, atol=0.03)
+    one = sample_product(g, {2: 1}, 60000, torch.Generator().manual_seed(0))
+    assert torch.allclose(one.mean(0), g.means[2, 1], atol=0.03)
+
+
+@pytest.mark.parametrize("sampler", [sample_conditional, sample_product])
+def test_samplers_refuse_unknown_labels_and_are_reproducible(sampler):
+    g = _gaussians()
+    with pytest.raises(ValueError, match="label index 2 out of range"):
+        sampler(g, {0: 2}, 3)
+    a = sampler(g, {0: 1, 1: 0}, 5, torch.Generator().manual_seed(3))
+    b = sampler(g, {1: 0, 0: 1}, 5, torch.Generator().manual_seed(3))
+    assert torch.equal(a, b)  # dict order does not change the stream

@@ -1,5 +1,6 @@
-# dabbing: AAE, uniform prior by an adversarial regulariser, no weak labels (paper: Hristov & Ramamoorthy 2021, appendix "Architecture Details")
-# Paper settings: 100 epochs, batch 8, Adam lr 1e-3 betas (0.9, 0.999), |c| = 8, alpha 1, beta 0.1, gamma 0.0.
+# dabbing: AAE, uniform prior by an adversarial regulariser, no weak labels: the project's default settings.
+# The paper's exact settings are recipes/paper/aae.yaml; what differs here and why: README, "What the paper leaves
+# unsaid, and what we chose" (measured in results/conditioning/).
 #   weaklfd fit --config recipes/aae.yaml
 seed_everything: 0
 run_name: aae  # runs/aae/version_N
@@ -9,8 +10,14 @@ model:
     class_path: weaklfd.nn.AdversarialUniform
   latent_dim: 8
   alpha: 1.0
-  beta: 0.1
-  gamma: 0.0
+  beta: 1.0  # paper 0.1: with the MSE summed over 240 x 14 values, 0.1 made every nat on c nearly free
+  beta_unaligned: 3.0  # the axes tied to no group: a tighter bottleneck, so nothing is duplicated there
+  gamma: 0.0  # paper 10 (weak variants): too weak against the summed MSE to put each concept on its axis
+  image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
+  scene_weight: 100.0  # auxiliary: i predicts the segmented object positions (paper: none; i was constant)
+  position_adversary: 0.0  # c must not predict the object positions (paper: none)
+  decoder_width: 64  # paper 20
+  time_features: 6  # Fourier features of time into the decoder (paper: none)
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -7,7 +7,15 @@ weights (gamma = 0 for the variants without weak labels).
 Loss (paper, eq. 5): alpha * MSE + beta * R + gamma * sum_j 1[y_j present] CE_j, where MSE is summed
 over the T x 14 normalised values and averaged over the batch, R is the regulariser's term (KL, or
 the encoder's adversarial loss) summed over latent dimensions and averaged over the batch, and CE is
-averaged over the samples that carry a label (a batch with none contributes 0).
+averaged over the samples that carry a label (a batch with none contributes 0). Beyond the paper,
+each off by default so the paper's recipes (``recipes/paper/``) are the paper's loss exactly:
+
+- ``beta_unaligned``: the KL of the axes tied to no concept group weighs ``beta_unaligned``, not ``beta``;
+- ``scene_weight * S``: S, the squared error of a linear head on the image code i predicting the
+  objects' segmented pixel positions (the scene's landmark, as the heuristics find it);
+- ``position_adversary * A``: A, minus the error of an adversary predicting those positions from c
+  (capped at chance), so c cannot carry what the image shows; the adversary learns its own error;
+- GS-weak: the categoricals' logits get the weak labels' cross-entropy too (``label_logits``).
 """
 
 from __future__ import annotations
@@ -59,6 +67,10 @@ class WeakLabelModule(L.LightningModule):
             :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
+        position_adversary: weight of an adversary that predicts the objects' segmented positions
+            from c (as in domain-adversarial training, Ganin & Lempitsky 2015): the encoder is
+            trained to defeat it, so c cannot carry what the image shows and the decoder must read
+            the scene from i. 0 (the paper) adds no adversary.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -88,6 +100,7 @@ class WeakLabelModule(L.LightningModule):
         scene_weight: float = 0.0,
         decoder_width: int = 20,
         time_features: int = 0,
+        position_adversary: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -120,6 +133,10 @@ class WeakLabelModule(L.LightningModule):
         self.heads = LabelHeads(group_sizes, group_axes)
         if scene_weight > 0:  # i -> (u, v) of every object, the target of the scene loss
             self.scene_head = torch.nn.Linear(image_code_dim, 2 * len(self.schema.objects))
+        if position_adversary > 0:  # c -> (u, v) of every object, the adversary c must defeat
+            self.adversary = torch.nn.Sequential(
+                torch.nn.Linear(latent_dim, 64), torch.nn.ReLU(), torch.nn.Linear(64, 2 * len(self.schema.objects))
+            )
         self.regularizer = regularizer if regularizer is not None else GaussianKL()
         self.regularizer.build(latent_dim, group_sizes, group_axes)
         if beta_unaligned is not None:
@@ -175,6 +192,10 @@ class WeakLabelModule(L.LightningModule):
             scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])
             loss = loss + hp.scene_weight * scene
             logs.update({f"{stage}/loss": loss, f"{stage}/scene": scene})
+        if hp.get("position_adversary", 0.0) > 0:
+            adversary, encoder_term = self._position_adversary(out["c"], batch[LANDMARKS])
+            loss = loss + adversary + hp.position_adversary * encoder_term
+            logs.update({f"{stage}/loss": loss, f"{stage}/position_from_c": adversary})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
@@ -182,6 +203,17 @@ class WeakLabelModule(L.LightningModule):
         pred = torch.stack([lg.argmax(-1) for lg in out["logits"]], dim=1)  # (B, G)
         self.metrics[f"{stage}_acc"].update(pred, batch[LABELS])
         return loss, {**logs, "_c": out["c"]}
+
+    def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The adversary's error predicting the objects' positions from c (it descends this, c held
+        fixed), and the encoder's term (c descends it, the adversary held fixed): minus that error,
+        capped at the error of always predicting the mean, so c stops at carrying no position
+        rather than being pushed to huge values (an uncapped reversal diverged: loss 1e12 by epoch 2)."""
+        adversary_error = scene_loss(self.adversary(c.detach()), landmarks)
+        frozen = torch.func.functional_call(self.adversary, {k: v.detach() for k, v in self.adversary.named_parameters()}, (c,))
+        target = landmarks.reshape(len(landmarks), -1)
+        chance = scene_loss(torch.nan_to_num(target).mean(0, keepdim=True).expand_as(target), landmarks).detach()
+        return adversary_error, -torch.minimum(scene_loss(frozen, landmarks), chance)
 
     def _log(self, logs: dict, batch_size: int) -> None:
         """Accumulate a step's values for their epoch means (logged by ``_log_epoch_means``).

@@ -52,6 +52,15 @@ def pool_runs(metrics: list[dict]) -> dict:
         pooled["mae"] = sum(v * c for v, c in counted) / weight if weight else None
         single[label] = pooled
     composition = {name: _pool_accuracy([m["composition"][name] for m in metrics]) for name in metrics[0]["composition"]}
+    by_sampler = {}
+    if all("composition_by_sampler" in m for m in metrics):  # metrics.json of older evaluations lack it
+        for sampler in metrics[0]["composition_by_sampler"]:
+            runs = [m["composition_by_sampler"][sampler] for m in metrics]
+            by_sampler[sampler] = {name: _pool_accuracy([r[name] for r in runs]) for name in runs[0]}
+    following = None
+    if all("scene_following" in m for m in metrics):
+        following = {k: _mean_std([m["scene_following"][k] for m in metrics]) for k in ("corr", "offset_error")}
+        following["image_code_std"] = _mean_std([m.get("image_code_std") for m in metrics])
     dis = {k: _mean_std([m["disentanglement"][k] for m in metrics]) for k in DIS_KEYS}
     groups = metrics[0]["disentanglement"]["axis_purity"]
     dis["axis_purity"] = {g: _mean_std([m["disentanglement"]["axis_purity"][g] for m in metrics]) for g in groups}
@@ -60,6 +69,8 @@ def pool_runs(metrics: list[dict]) -> dict:
         "seeds": [m.get("train_seed") for m in metrics],
         "single": single,
         "composition": composition,
+        "composition_by_sampler": by_sampler,
+        "scene_following": following,
         "disentanglement": dis,
         "reconstruction_mse": _mean_std([m["reconstruction_mse"] for m in metrics]),
     }
@@ -187,6 +198,43 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
     lines += ["| combination | " + " | ".join(PAPER_NAME(v) for v in variants) + " |", "|" + "---|" * (len(variants) + 1)]
     for name in names:
         lines.append(f"| {name} | " + " | ".join(_acc(p["composition"][name]) for p in variants.values()) + " |")
+    samplers = [s for s in next(iter(variants.values())).get("composition_by_sampler", {})]
+    if samplers:
+        lines += [
+            "",
+            "### Compositions by sampler: mean (min) over the combinations",
+            "",
+            "`paper` is Algorithm 2 (the specified axes from their labels' Gaussians, the others from the prior); "
+            "`conditional` draws the others from the aggregate posterior given the specified axes; `product` samples the "
+            "product of the labels' Gaussians.",
+            "",
+            "| Model | " + " | ".join(samplers) + " |",
+            "|" + "---|" * (len(samplers) + 1),
+        ]
+        for v, p in variants.items():
+            cells = []
+            for sampler in samplers:
+                accs = [e["acc_mean"] for e in p.get("composition_by_sampler", {}).get(sampler, {}).values()]
+                cells.append(f"{np.mean(accs):.2f} ({min(accs):.2f})" if accs else "-")
+            lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
+    if any(p.get("scene_following") for p in variants.values()):
+        lines += [
+            "",
+            "## Scene following (held-out scenes)",
+            "",
+            "For each spatial label, the same latent draws in every test scene: the correlation of the generated point "
+            "with the object's pixel position (mean of u and v; 0 when the model ignores the scene), the error of its offset "
+            "from the object against the label's demonstrated offset (normalised image coordinates), and the image code's "
+            "std over the training scenes (~0: a constant code). Mean (std) over seeds.",
+            "",
+            "| Model | correlation | offset error | image-code std |",
+            "|---|---|---|---|",
+        ]
+        for v, p in variants.items():
+            f = p.get("scene_following")
+            if f:
+                cells = [f"{_f(f[k]['mean'], d)} ({_f(f[k]['std'], d)})" for k, d in (("corr", 2), ("offset_error", 3), ("image_code_std", 3))]
+                lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "## Disentanglement against the simulator's ground truth (not measurable in the paper)",
@@ -194,7 +242,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
         "Posterior-mean codes of the held-out demonstrations against the true label of every concept group "
         "(`sim_label_*`). MIG (20-bin histograms), SAP (one-axis linear SVMs) and DCI (gradient-boosted trees, fitted on the "
         "train demonstrations) as in disentanglement_lib; axis purity: the share of the aligned axis' mutual information that "
-        "is about its own group (1 pure, 1/G as informative about every group). Mean (std) over seeds.",
+        "is about its own group, each MI corrected for chance, on the codes of all demonstrations (1 pure, 1/G as "
+        "informative about every group). Mean (std) over seeds.",
         "",
     ]
     groups = [g.name for g in schema.groups]

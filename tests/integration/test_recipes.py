@@ -26,7 +26,7 @@ def test_variants_share_one_trainer_file_and_name_their_runs():
             continue
         cfg = yaml.safe_load(recipe.read_text())
         assert (recipe.parent / cfg["trainer"]).resolve() == SHARED.resolve(), recipe
-        expected = recipe.stem if recipe.parent == RECIPES else f"{recipe.parent.name}-{recipe.stem}"
+        expected = "-".join([*recipe.relative_to(RECIPES).parent.parts, recipe.stem])  # paper/pouring/gs -> paper-pouring-gs
         assert cfg["run_name"] == expected
     shared = yaml.safe_load(SHARED.read_text())
     assert shared["accelerator"] == "auto"
@@ -48,6 +48,7 @@ def test_there_are_six_variants_per_task_and_a_smoke_recipe():
     names = {str(p.relative_to(RECIPES)) for p in ALL}
     variants = {f"{m}{w}.yaml" for m in ("vae", "aae", "gs") for w in ("", "_weak")}
     assert variants <= names and {f"pouring/{v}" for v in variants} <= names and "smoke.yaml" in names
+    assert {f"paper/{v}" for v in variants} <= names and {f"paper/pouring/{v}" for v in variants} <= names
 
 
 @pytest.mark.parametrize("recipe", ALL, ids=[str(p.relative_to(RECIPES)) for p in ALL])
@@ -55,7 +56,26 @@ def test_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
     assert fit(recipe, dataset_dir, tmp_path, "--trainer.fast_dev_run", "true") == 0
 
 
-@pytest.mark.parametrize("recipe", [p for p in ALL if p.name != "smoke.yaml"], ids=lambda p: str(p.relative_to(RECIPES)))
+PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
+DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
+# what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")
+DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features"}
+
+
+@pytest.mark.parametrize("recipe", DEFAULTS, ids=lambda p: str(p.relative_to(RECIPES)))
+def test_default_recipes_differ_from_the_paper_only_where_they_say_why(recipe: Path):
+    paper = RECIPES / "paper" / recipe.relative_to(RECIPES)
+    cfg, ref = yaml.safe_load(recipe.read_text()), yaml.safe_load(paper.read_text())
+    assert {k: v for k, v in cfg["data"].items()} == ref["data"] and cfg["seed_everything"] == ref["seed_everything"]
+    changed = {k for k in set(cfg["model"]) | set(ref["model"]) if cfg["model"].get(k) != ref["model"].get(k) and k != "regularizer"}
+    assert changed <= DEVIATIONS, changed
+    assert cfg["model"]["regularizer"]["class_path"] == ref["model"]["regularizer"]["class_path"]
+    assert (cfg["model"]["gamma"] > 0) == recipe.stem.endswith("_weak")
+    lines = {ln.split(":")[0].strip(): ln for ln in recipe.read_text().splitlines() if ln.startswith("  ") and ":" in ln}
+    assert all("#" in lines[k] for k in changed if k != "gamma" or recipe.stem.endswith("_weak")), "each deviation says why"
+
+
+@pytest.mark.parametrize("recipe", PAPER, ids=lambda p: str(p.relative_to(RECIPES)))
 def test_recipes_keep_the_paper_settings(recipe: Path):
     cfg = yaml.safe_load(recipe.read_text())
     weak = recipe.stem.endswith("_weak")
@@ -66,5 +86,6 @@ def test_recipes_keep_the_paper_settings(recipe: Path):
     family = {"vae": "GaussianKL", "aae": "AdversarialUniform", "gs": "GumbelSoftmaxGroups"}[recipe.stem.split("_")[0]]
     assert model["regularizer"]["class_path"] == f"weaklfd.nn.{family}"
     assert cfg["data"]["task"] == ("pouring" if recipe.parent.name == "pouring" else "dabbing")
+    assert not (DEVIATIONS - {"beta", "gamma"}) & set(model)  # the paper's architecture and loss: none of our knobs
     # sizes that come from the data are linked, never written in a recipe
     assert not {"group_sizes", "group_axes", "trajectory_shape", "task"} & set(model)

@@ -123,3 +123,56 @@ def test_single_label_uses_the_full_gaussian_and_composition_only_the_axes(smoke
     assert torch.allclose(both[:, 2].mean(), g.means[2, 0, 2], atol=0.1)
     assert torch.allclose(both[:, 3].mean(), g.means[3, 1, 3], atol=0.1)
     assert torch.allclose(both[:, 5:].mean(0), torch.zeros(3), atol=0.1)  # Algorithm 2: the prior elsewhere
+
+
+def _scene_batch(b: int = 6) -> dict:
+    from weaklfd.schema import LANDMARKS
+
+    batch = _batch(b)
+    g = torch.Generator().manual_seed(1)
+    batch[LANDMARKS] = torch.rand(b, 1, 2, generator=g) * 2 - 1
+    batch[LANDMARKS][0] = float("nan")  # an object the segmentation did not find: no target
+    return batch
+
+
+def test_scene_loss_and_position_adversary_enter_the_loss_and_ignore_unseen_objects():
+    from weaklfd.module import scene_loss
+
+    torch.manual_seed(0)
+    module = WeakLabelModule(scene_weight=5.0, position_adversary=2.0, image_encoder="keypoints")
+    loss, logs = module._losses(_scene_batch(), "train")
+    assert {"train/scene", "train/position_from_c", "train/image_code_std"} <= set(logs)
+    assert torch.isfinite(loss) and logs["train/scene"] > 0
+    target = torch.tensor([[[0.5, -0.5]], [[float("nan"), float("nan")]]])
+    assert float(scene_loss(torch.tensor([[0.5, 0.0], [9.0, 9.0]]), target)) == pytest.approx(0.25)  # the NaN row adds 0
+    loss.backward()
+    assert module.scene_head.weight.grad.abs().sum() > 0 and module.adversary[0].weight.grad.abs().sum() > 0
+
+
+def test_the_adversary_term_pushes_c_away_only_up_to_chance():
+    module = WeakLabelModule(position_adversary=1.0)
+    landmarks = torch.tensor([[[0.2, 0.1]], [[-0.2, -0.1]], [[0.1, -0.3]], [[-0.1, 0.3]]])
+    c = torch.randn(4, 8, requires_grad=True)
+    adversary, encoder_term = module._position_adversary(c, landmarks)
+    encoder_term.backward()
+    assert module.adversary[0].weight.grad is None  # the encoder's term never trains the adversary
+    chance = float(landmarks.reshape(4, 2).var(0, correction=0).sum())
+    assert float(encoder_term) >= -chance - 1e-6  # capped: c is never rewarded beyond carrying nothing
+
+
+def test_new_options_are_checked():
+    with pytest.raises(ValueError, match="image_encoder must be one of"):
+        WeakLabelModule(image_encoder="resnet")
+    with pytest.raises(ValueError, match="beta_unaligned needs beta > 0"):
+        WeakLabelModule(beta=0.0, beta_unaligned=1.0)
+    module = WeakLabelModule(beta=0.5, beta_unaligned=2.0)
+    assert module.regularizer.axis_weights.tolist() == [1.0] * 5 + [4.0] * 3
+
+
+def test_generate_offers_every_sampler(smoke_ckpt):
+    module = load_module(smoke_ckpt)
+    image = torch.rand(3, 128, 128)
+    outs = {s: module.generate(image, {2: 1, 3: 0, 4: 1}, n=3, seed=0, sampler=s)["c"] for s in ("paper", "conditional", "product")}
+    assert not torch.equal(outs["paper"], outs["product"]) and all(o.shape == (3, 8) for o in outs.values())
+    with pytest.raises(ValueError, match="unknown sampler"):
+        module.generate(image, {2: 1, 3: 0}, n=1, sampler="magic")

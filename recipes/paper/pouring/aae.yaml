@@ -1,0 +1,21 @@
+# pouring: AAE, uniform prior by an adversarial regulariser, no weak labels (paper: Hristov & Ramamoorthy 2021, appendix "Architecture Details")
+# Paper settings: 100 epochs, batch 8, Adam lr 1e-3 betas (0.9, 0.999), |c| = 8, alpha 1, beta 0.1, gamma 0.0.
+# The paper's loss, weights and architecture exactly, kept for comparison; recipes/pouring/aae.yaml is the project's default.
+#   weaklfd fit --config recipes/paper/pouring/aae.yaml
+seed_everything: 0
+run_name: paper-pouring-aae  # runs/paper-pouring-aae/version_N
+trainer: ../../shared/trainer.yaml  # the Trainer and callbacks every recipe shares
+model:
+  regularizer:
+    class_path: weaklfd.nn.AdversarialUniform
+  latent_dim: 8
+  alpha: 1.0
+  beta: 0.1
+  gamma: 0.0
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: pouring
+  batch_size: 8
+  copies: 10

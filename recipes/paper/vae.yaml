@@ -1,0 +1,21 @@
+# dabbing: VAE, Gaussian prior, no weak labels (paper: Hristov & Ramamoorthy 2021, appendix "Architecture Details")
+# Paper settings: 100 epochs, batch 8, Adam lr 1e-3 betas (0.9, 0.999), |c| = 8, alpha 1, beta 0.1, gamma 0.0.
+# The paper's loss, weights and architecture exactly, kept for comparison; recipes/vae.yaml is the project's default.
+#   weaklfd fit --config recipes/paper/vae.yaml
+seed_everything: 0
+run_name: paper-vae  # runs/paper-vae/version_N
+trainer: ../shared/trainer.yaml  # the Trainer and callbacks every recipe shares
+model:
+  regularizer:
+    class_path: weaklfd.nn.GaussianKL
+  latent_dim: 8
+  alpha: 1.0
+  beta: 0.1
+  gamma: 0.0
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: dabbing
+  batch_size: 8
+  copies: 10

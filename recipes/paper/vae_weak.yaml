@@ -1,0 +1,21 @@
+# dabbing: VAE-weak, Gaussian prior, weak labels (paper: Hristov & Ramamoorthy 2021, appendix "Architecture Details")
+# Paper settings: 100 epochs, batch 8, Adam lr 1e-3 betas (0.9, 0.999), |c| = 8, alpha 1, beta 0.1, gamma 10.0.
+# The paper's loss, weights and architecture exactly, kept for comparison; recipes/vae_weak.yaml is the project's default.
+#   weaklfd fit --config recipes/paper/vae_weak.yaml
+seed_everything: 0
+run_name: paper-vae_weak  # runs/paper-vae_weak/version_N
+trainer: ../shared/trainer.yaml  # the Trainer and callbacks every recipe shares
+model:
+  regularizer:
+    class_path: weaklfd.nn.GaussianKL
+  latent_dim: 8
+  alpha: 1.0
+  beta: 0.1
+  gamma: 10.0
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: dabbing
+  batch_size: 8
+  copies: 10

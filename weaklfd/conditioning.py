@@ -313,7 +313,7 @@ def sample_product(g: LabelGaussians, spec: dict[int, int], n: int, generator: t
 
 
 SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
-DEFAULT_SAMPLER = "paper"  # provisional: to be chosen from the measurements of issue 8
+DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "paper" is Algorithm 2
 
 
 def standard_normal_prior(latent_dim: int) -> Prior:

@@ -20,7 +20,6 @@ reconstruction error of those demonstrations.
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import math
@@ -39,6 +38,7 @@ from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.disentanglement import disentanglement_scores
 from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroid
+from weaklfd.provenance import sha256_file, variant_name
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import N_JOINTS, SIM_PREFIX, TaskSchema
 
@@ -47,7 +47,6 @@ COMPOSED_GROUPS: dict[str, tuple[str, ...]] = {"dabbing": ("force", "duration", 
 SPATIAL = "spatial"
 POSTERIOR_SAMPLES = 64  # draws of q(c | x, i) averaged into the posterior-mean code of a demonstration
 METRICS_FILE = "metrics.json"
-REGULARIZER_VARIANTS = {"GaussianKL": "vae", "AdversarialUniform": "aae", "GumbelSoftmaxGroups": "gs"}
 
 Progress = Callable[[int], None]  # advance(by): called as generation batches finish
 
@@ -285,21 +284,6 @@ def reconstruction_mse(module, demos: Demos, codes: torch.Tensor) -> float:
 
 
 # ------------------------------------------------------------------------------- metrics.json
-def checkpoint_sha256(path: str | Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def variant_name(hparams: dict) -> str:
-    """vae / aae / gs from the regulariser, ``_weak`` where the labels are used (gamma > 0)."""
-    reg = hparams.get("regularizer") or {}
-    family = REGULARIZER_VARIANTS.get(str(reg.get("class_path", "")).rsplit(".", 1)[-1], "unknown")
-    return family + ("_weak" if float(hparams.get("gamma", 0.0)) > 0 else "")
-
-
 def work_units(schema: TaskSchema, scenes: int, num: int) -> int:
     """Trajectories the evaluation generates (for a progress bar's total)."""
     combos = math.prod(len(schema.groups[schema.group_index(g)].labels) for g in COMPOSED_GROUPS[schema.task])
@@ -358,7 +342,7 @@ def evaluate_model(
             "epoch": int(raw.get("epoch", -1)) + 1,  # epochs completed (Lightning stores the 0-based index)
             "global_step": int(raw.get("global_step", 0)),
             "checkpoint": str(ckpt),
-            "checkpoint_sha256": checkpoint_sha256(ckpt),
+            "checkpoint_sha256": sha256_file(ckpt),
         },
         "single": single,
         "composition": by_sampler[DEFAULT_SAMPLER],

@@ -38,6 +38,7 @@ import torch
 from huggingface_hub import ModelHubMixin, hf_hub_download
 
 from weaklfd.errors import WeakLFDError
+from weaklfd.provenance import sha256_file, variant_name
 from weaklfd.schema import IMAGE_SIZE, TaskSchema
 from weaklfd.spec import parse_spec, spec_to_indices
 from weaklfd.trajectories import GeneratedTrajectories
@@ -53,7 +54,6 @@ PAPER_URL = "https://arxiv.org/abs/2006.09107"
 OPENREVIEW_URL = "https://openreview.net/forum?id=Ldau9eHU-qO"
 # regularisers an export may name: its class_path is imported, so only weaklfd's own are accepted
 REGULARIZER_PREFIX = "weaklfd.nn."
-FAMILIES = {"GaussianKL": "vae", "AdversarialUniform": "aae", "GumbelSoftmaxGroups": "gs"}
 _HUB_ID = re.compile(r"^[A-Za-z0-9][\w.-]*/[\w.-]+$")
 
 
@@ -76,21 +76,6 @@ def _version() -> str:
         return metadata.version("weaklfd")
     except metadata.PackageNotFoundError:
         return "unknown"
-
-
-def sha256_file(path: str | Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def variant_name(hparams: dict) -> str:
-    """``vae``, ``aae`` or ``gs`` from the regulariser, ``_weak`` when trained with labels (gamma > 0)."""
-    name = str(hparams.get("regularizer", {}).get("class_path", "")).rpartition(".")[2]
-    family = FAMILIES.get(name, name.lower() or "unknown")
-    return family + ("_weak" if float(hparams.get("gamma", 0.0)) > 0 else "")
 
 
 def _module_hparams(hparams: dict) -> dict:

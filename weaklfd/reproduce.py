@@ -30,7 +30,8 @@ from pathlib import Path
 
 from weaklfd.checkpoint import read_checkpoint
 from weaklfd.errors import WeakLFDError
-from weaklfd.evaluation import METRICS_FILE, checkpoint_sha256, read_metrics
+from weaklfd.evaluation import METRICS_FILE, read_metrics
+from weaklfd.provenance import sha256_file
 
 VARIANTS: tuple[str, ...] = ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")
 PAPER_NAMES = {"vae": "VAE", "vae_weak": "VAE-weak", "aae": "AAE", "aae_weak": "AAE-weak", "gs": "GS", "gs_weak": "GS-weak"}
@@ -146,7 +147,7 @@ def evaluation_is_current(run: Run, num: int, eval_seed: int) -> bool:
         return False
     return (
         metrics.get("num") == num and metrics.get("seed") == eval_seed
-        and metrics.get("model", {}).get("checkpoint_sha256") == checkpoint_sha256(run.last_ckpt)
+        and metrics.get("model", {}).get("checkpoint_sha256") == sha256_file(run.last_ckpt)
     )
 
 
@@ -294,7 +295,7 @@ def reproduce(
     if jobs:
         report(f"trainings and evaluations took {time.perf_counter() - started:.0f} s ({parallel} at a time, {threads} thread(s) each)")
     finished = [r for r in runs if r.metrics_path.is_file() and r not in missing and all(f.run is not r for f in failed)]
-    summary = write_study(task, out, finished, epochs, num, data=data, figures=figures, report=report)
+    summary = write_study(task, out, finished, epochs, num, data=data, figures=figures, report=report, recipes_dir=recipes_dir)
     if failed or missing:
         names = ", ".join(sorted({f.run.name for f in failed} | {r.name for r in missing}))
         raise ReproduceError(f"{len(failed) + len(missing)} run(s) not finished ({names}); tables written for the others; see {out / 'logs'}")

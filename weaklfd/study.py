@@ -271,6 +271,7 @@ def write_study(
     data: str | Path = "weak-label-lfd",
     figures: bool = True,
     report: Callable[[str], None] = print,
+    recipes_dir: str | Path | None = None,
 ) -> dict:
     """Pool the finished runs' metrics, write ``out/metrics.json``, ``out/tables.md`` and ``out/figures``."""
     from weaklfd.reproduce import VARIANTS
@@ -308,10 +309,10 @@ def write_study(
         by_variant = {v: [r for r in runs if r.variant == v] for v in order}
         summary["figures"] = [str(p.relative_to(out)) for p in study_figures(task, summary, by_variant, data, out / "figures")]
     seeds = " ".join(str(s) for s in summary["seeds"])
-    commands = [
-        f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)}",
-        f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)} --no-train   # tables and figures only",
-    ]
+    where = (f" --data {data}" if str(data) != "weak-label-lfd" else "") + (f" --recipes {recipes_dir}" if recipes_dir else "")
+    summary["recipes"] = str(recipes_dir or "recipes")
+    base = f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)}{where}"
+    commands = [base, f"{base} --no-train   # tables and figures only"]
     write_json(out / "metrics.json", summary)
     text = tables_markdown(task, summary, commands)
     write_atomic(out / "tables.md", lambda tmp: tmp.write_text(text))

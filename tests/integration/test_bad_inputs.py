@@ -252,6 +252,7 @@ CASES = {
     "generate-rate-zero": (lambda c: c.generate("--rate-hz", "0"), "--rate-hz must be a positive number"),
     "generate-rate-nan": (lambda c: c.generate("--rate-hz", "nan"), "--rate-hz must be a positive number"),
     "generate-rate-negative": (lambda c: c.generate("--rate-hz", "-10"), "--rate-hz must be a positive number"),
+    "generate-sampler-unknown": (lambda c: c.generate("--sampler", "magic"), "--sampler must be one of paper, conditional, product"),
     "generate-seed-negative": (lambda c: c.generate("--seed", "-1"), "seed must be"),
     "generate-image-missing": (lambda c: c.generate(image=c.tmp / "none.png"), "does not exist"),
     "generate-image-not-an-image": (lambda c: c.generate(image=_write(c.tmp / "s.png", b"hello")), "not an image"),

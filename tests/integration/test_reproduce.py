@@ -46,7 +46,7 @@ def study(tmp_path_factory, dataset_dir, recipes):
     return out, lines
 
 
-def test_study_writes_tables_metrics_and_figures(study):
+def test_study_writes_tables_metrics_and_figures(study, recipes):
     out, lines = study
     assert any("vae_weak/seed_0" in ln and "train" in ln for ln in lines)
     summary = json.loads((out / "metrics.json").read_text(), parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
@@ -57,6 +57,12 @@ def test_study_writes_tables_metrics_and_figures(study):
     tables = (out / "tables.md").read_text()
     assert "SIMULATED" in tables and "| VAE-weak |" in tables and "| VAE |" in tables
     assert "## Findings" in tables and "VAE-weak vs VAE" in tables
+    assert "### Compositions by sampler" in tables and "| Model | paper | conditional | product |" in tables
+    assert "## Scene following" in tables and f"--recipes {recipes}" in tables  # the regenerate line names them
+    assert summary["recipes"] == str(recipes)
+    pooled = summary["variants"]["vae_weak"]
+    assert set(pooled["composition_by_sampler"]) == {"paper", "conditional", "product"}
+    assert {"corr", "offset_error", "image_code_std"} <= set(pooled["scene_following"])
     for name in ("composition.png", "single_labels.png", "vae_weak_traversal_force.png", "vae_label_gaussians.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
     for v in VARIANTS:

@@ -119,7 +119,7 @@ def test_single_label_uses_the_full_gaussian_and_composition_only_the_axes(smoke
     g = module.label_gaussians
     single = module.generate(image, {2: 0}, n=4000, seed=0)["c"]
     assert torch.allclose(single.mean(0), g.means[2, 0], atol=0.1)  # Algorithm 1: all 8 dimensions
-    both = module.generate(image, {2: 0, 3: 1}, n=4000, seed=0)["c"]
+    both = module.generate(image, {2: 0, 3: 1}, n=4000, seed=0, sampler="paper")["c"]
     assert torch.allclose(both[:, 2].mean(), g.means[2, 0, 2], atol=0.1)
     assert torch.allclose(both[:, 3].mean(), g.means[3, 1, 3], atol=0.1)
     assert torch.allclose(both[:, 5:].mean(0), torch.zeros(3), atol=0.1)  # Algorithm 2: the prior elsewhere

@@ -65,6 +65,21 @@ def print_tables(result: dict, console: Console) -> None:
     for name, r in result["composition"].items():
         comp.add_row(name, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}")
     console.print(comp)
+    by_sampler = result.get("composition_by_sampler") or {}
+    if by_sampler:
+        samplers = Table(title=f"compositions by sampler (default: {result.get('sampler')}): mean and min over the combinations")
+        for name in ("sampler", "mean", "min"):
+            samplers.add_column(name, justify="left" if name == "sampler" else "right")
+        for name, combos in by_sampler.items():
+            accs = [r["acc_mean"] for r in combos.values()]
+            samplers.add_row(name, f"{sum(accs) / len(accs):.3f}", f"{min(accs):.3f}")
+        console.print(samplers)
+    following = result.get("scene_following")
+    if following:
+        console.print(
+            f"scene following over the test scenes: correlation {following['corr']:.2f}, offset error "
+            f"{following['offset_error']:.3f} (normalised image coordinates); image-code std {result.get('image_code_std', float('nan')):.3f}"
+        )
     d = result["disentanglement"]
     dis = Table(title="disentanglement vs the simulator's true labels (held-out demonstrations)")
     for name in ("MIG", "SAP", "DCI dis.", "DCI compl.", "DCI inform.", "recon. MSE"):

@@ -125,9 +125,9 @@ def _array(ds: datasets.Dataset, column: str, shape: tuple[int, ...], split: str
 def segment_landmarks(images: np.ndarray, schema: TaskSchema) -> Tensor:
     """(N, H, W, 3) uint8 -> (N, n_objects, 2) object centres by colour segmentation (the heuristics'
     landmark, so it exists for imported recordings too), scaled to [-1, 1]; NaN where not found."""
-    from weaklfd.metrics.segmentation import object_centroid
+    from weaklfd.metrics.segmentation import object_centroid, object_color
 
-    colors = [obj.split("_")[0] for obj in schema.objects]
+    colors = [object_color(name) for name in schema.objects]
     out = torch.full((len(images), len(colors), 2), float("nan"))
     size = torch.tensor([images.shape[2], images.shape[1]], dtype=torch.float32)  # (W, H)
     for n, image in enumerate(images):

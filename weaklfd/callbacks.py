@@ -101,16 +101,15 @@ class GenerationAccuracyCallback(L.Callback):
         import numpy as np
 
         from weaklfd.evaluation import make_labeler
-        from weaklfd.metrics.segmentation import object_centroid
+        from weaklfd.metrics.segmentation import object_centroids
 
         if self._labeler is None:
             self._labeler = make_labeler(module)
         labeler, schema = self._labeler, module.schema
-        colors = [obj.split("_")[0] for obj in schema.objects]
         hits = {label: [] for label in schema.labels}
         for k, image in enumerate(images):
             raw = image.permute(1, 2, 0).cpu().numpy().astype(np.uint8)
-            landmarks = torch.from_numpy(np.stack([object_centroid(raw, c) for c in colors]))[None].expand(self.num, -1, -1)
+            landmarks = torch.from_numpy(object_centroids(raw, schema.objects))[None].expand(self.num, -1, -1)
             for j, group in enumerate(schema.groups):
                 for l, label in enumerate(group.labels):
                     gen = module.generate(image.float() / 255.0, {j: l}, self.num, seed=self.seed + 1000 * k + 10 * j + l)

@@ -16,6 +16,8 @@ from itertools import combinations
 import torch
 from torch import Tensor
 
+from weaklfd.errors import WeakLFDError
+
 # prior(n, generator) -> (n, Z) latent samples; the caller picks it to match the model's regulariser
 Prior = Callable[[int, torch.Generator | None], Tensor]
 
@@ -314,6 +316,23 @@ def sample_product(g: LabelGaussians, spec: dict[int, int], n: int, generator: t
 
 SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
 DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "paper" is Algorithm 2
+
+
+class SamplerError(WeakLFDError, ValueError):
+    """A composition sampler that is not one of :data:`SAMPLERS`."""
+
+
+def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:
+    """``sampler``, or :data:`DEFAULT_SAMPLER` for None; SamplerError naming ``flag`` otherwise.
+
+    Example:
+        >>> resolve_sampler(None), resolve_sampler("paper")
+        ('product', 'paper')
+    """
+    sampler = DEFAULT_SAMPLER if sampler is None else sampler
+    if sampler not in SAMPLERS:
+        raise SamplerError(f"{flag} must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    return sampler
 
 
 def standard_normal_prior(latent_dim: int) -> Prior:

@@ -37,7 +37,7 @@ from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.disentanglement import disentanglement_scores
 from weaklfd.metrics.scene_following import scene_following
-from weaklfd.metrics.segmentation import object_centroid
+from weaklfd.metrics.segmentation import object_centroids
 from weaklfd.provenance import sha256_file, variant_name
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import N_JOINTS, SIM_PREFIX, TaskSchema
@@ -103,13 +103,12 @@ class Scene:
 
 def held_out_scenes(demos: Demos, schema: TaskSchema) -> list[Scene]:
     """One Scene per distinct test scene id, in order of first appearance."""
-    colors = [obj.split("_")[0] for obj in schema.objects]  # red_cube -> red; red_cup, blue_cup
     scenes, seen = [], set()
     for k, scene_id in enumerate(demos.scene_ids.tolist()):
         if scene_id in seen:
             continue
         seen.add(scene_id)
-        landmarks = torch.from_numpy(np.stack([object_centroid(demos.raw_images[k], c) for c in colors]))
+        landmarks = torch.from_numpy(object_centroids(demos.raw_images[k], schema.objects))
         scenes.append(Scene(int(scene_id), demos.images[k], landmarks, demos.raw_images[k]))
     return scenes
 
@@ -143,6 +142,11 @@ def landmark_error(labeler: HeuristicLabeler, positions: torch.Tensor, landmarks
     return ((spatial_points(labeler, positions) - landmarks[target].double()) / size).norm(dim=-1)
 
 
+def landmark_of(schema: TaskSchema, label: int) -> int:
+    """The landmark a spatial label is judged against: dabbing's one cube; pouring's conditioned-on cup."""
+    return 0 if len(schema.objects) == 1 else label
+
+
 def _seed(*key: int) -> int:
     return int(np.random.SeedSequence([abs(int(k)) for k in key]).generate_state(1)[0])
 
@@ -168,8 +172,7 @@ def single_label_scores(module, labeler, scenes: list[Scene], num: int, seed: in
                 hit = pred[:, j] == l
                 accs.append(float(hit.float().mean()))
                 if group.modality == SPATIAL and bool((~hit).any()):
-                    # the landmark of the group: dabbing's one cube; pouring's conditioned-on cup
-                    target = 0 if len(schema.objects) == 1 else l
+                    target = landmark_of(schema, l)
                     errors.append(landmark_error(labeler, gen["positions"][~hit], scene.landmarks, target))
                 if progress:
                     progress(num)
@@ -213,15 +216,14 @@ def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.
     schema = module.schema
     positions, _ = module.denormalize(demos.trajectories)
     points = spatial_points(labeler, positions).numpy()  # (N, 2)
-    colors = [obj.split("_")[0] for obj in schema.objects]
-    landmarks = np.stack([np.stack([object_centroid(img, c) for c in colors]) for img in demos.raw_images])  # (N, O, 2)
+    landmarks = np.stack([object_centroids(img, schema.objects) for img in demos.raw_images])  # (N, O, 2)
     out = {}
     for j, group in enumerate(schema.groups):
         if group.modality != SPATIAL:
             continue
         for l in range(len(group.labels)):
             rows = demos.true_labels[:, j] == l
-            target = 0 if len(schema.objects) == 1 else l
+            target = landmark_of(schema, l)
             out[(j, l)] = (points[rows] - landmarks[rows, target]).mean(0) if rows.any() else np.zeros(2)
     return out
 
@@ -239,7 +241,7 @@ def scene_following_scores(module, labeler, scenes: list[Scene], train: Demos, n
     size = (labeler.camera.width, labeler.camera.height)
     per_label = {}
     for (j, l), offset in expected.items():
-        target = 0 if len(schema.objects) == 1 else l
+        target = landmark_of(schema, l)
         points = []
         for scene in scenes:
             gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l))
@@ -421,8 +423,7 @@ def judge(module, image: np.ndarray, positions: torch.Tensor, efforts: torch.Ten
         spec: group index -> specified label index.
     """
     schema = module.schema
-    colors = [obj.split("_")[0] for obj in schema.objects]
-    landmarks = torch.from_numpy(np.stack([object_centroid(image, c) for c in colors]))[None].expand(len(positions), -1, -1)
+    landmarks = torch.from_numpy(object_centroids(image, schema.objects))[None].expand(len(positions), -1, -1)
     pred = make_labeler(module)(torch.as_tensor(positions).double(), torch.as_tensor(efforts), landmarks)  # (N, G)
     out = []
     for row in pred.tolist():

@@ -71,11 +71,9 @@ def generate_files(
         rate_hz: control rate that maps steps to time from start (the paper gives none).
         sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
     """
-    from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
+    from weaklfd.conditioning import resolve_sampler
 
-    sampler = DEFAULT_SAMPLER if sampler is None else sampler
-    if sampler not in SAMPLERS:
-        raise WeakLFDError(f"--sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    sampler = resolve_sampler(sampler, "--sampler")
     if not 1 <= num <= MAX_NUM:
         raise WeakLFDError(f"--num must be between 1 and {MAX_NUM}, got {num}")
     if not (math.isfinite(rate_hz) and rate_hz > 0):

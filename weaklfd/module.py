@@ -188,11 +188,11 @@ class WeakLabelModule(L.LightningModule):
         hp = self.hparams
         loss = hp.alpha * mse + hp.beta * out["reg"] + hp.gamma * ce
         logs = {f"{stage}/loss": loss, f"{stage}/mse": mse, f"{stage}/reg": out["reg"], f"{stage}/ce": ce}
-        if hp.get("scene_weight", 0.0) > 0:
+        if hp.scene_weight > 0:
             scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])
             loss = loss + hp.scene_weight * scene
             logs.update({f"{stage}/loss": loss, f"{stage}/scene": scene})
-        if hp.get("position_adversary", 0.0) > 0:
+        if hp.position_adversary > 0:
             adversary, encoder_term = self._position_adversary(out["c"], batch[LANDMARKS])
             loss = loss + adversary + hp.position_adversary * encoder_term
             logs.update({f"{stage}/loss": loss, f"{stage}/position_from_c": adversary})

@@ -205,11 +205,9 @@ class WeakLabelModel(
             rate_hz: control rate that maps steps to time from start in the JSON.
             sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
         """
-        from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
+        from weaklfd.conditioning import resolve_sampler
 
-        sampler = DEFAULT_SAMPLER if sampler is None else sampler
-        if sampler not in SAMPLERS:
-            raise WeakLFDError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+        sampler = resolve_sampler(sampler)
         if int(num) < 1:
             raise WeakLFDError(f"num must be at least 1, got {num}")
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)

@@ -32,10 +32,10 @@ def _write_atomic(path: Path, write) -> Path:
 
 def scene_landmarks(image: np.ndarray, task: str) -> np.ndarray | None:
     """(n_objects, 2) pixel centres of the task's objects by colour segmentation; None if one is not found."""
-    from weaklfd.metrics.segmentation import object_centroid
+    from weaklfd.metrics.segmentation import object_centroids
 
     try:
-        return np.stack([object_centroid(image, obj.split("_")[0]) for obj in task_schema(task).objects])
+        return object_centroids(image, task_schema(task).objects)
     except ValueError:  # no pixels of that colour: an uploaded scene without the object
         return None
 

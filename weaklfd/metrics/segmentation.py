@@ -80,6 +80,20 @@ def object_centroid(
     return np.array([cols.mean(), rows.mean()], dtype=np.float32)
 
 
+def object_color(name: str) -> str:
+    """The colour an object is segmented by: the first word of its schema name (red_cube -> red)."""
+    return name.split("_")[0]
+
+
+def object_centroids(image: np.ndarray, objects) -> np.ndarray:
+    """(n_objects, 2) float32 centres (u, v) of the named objects (a schema's ``objects``) in one image.
+
+    Raises:
+        ValueError: an object's colour is not found (as :func:`object_centroid`).
+    """
+    return np.stack([object_centroid(image, object_color(name)) for name in objects])
+
+
 def centroid_errors(images, object_px, colors: tuple[str, ...]) -> np.ndarray:
     """(N, n_objects) px distance between each image's colour centroid and the stored object pixel.
 

@@ -7,6 +7,8 @@ Nothing here runs at import time or in the default tests: the Hub is contacted o
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from datamodules.validate import validate_dataset_dir
@@ -31,6 +33,32 @@ def _transport_errors() -> tuple[type[BaseException], ...]:
     return tuple(errors)
 
 
+@contextmanager
+def hub_errors(action: str, repo_id: str, secret: str | None = None) -> Iterator[None]:
+    """Every Hub failure inside the block as one WeakLFDError line (``action``: "pushing",
+    "publishing"), with ``secret`` (a token) blanked from the messages should a library echo it."""
+    from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
+
+    def text(err: BaseException) -> str:
+        line = _one_line(err)
+        return line.replace(secret, "***") if secret else line
+
+    try:
+        yield
+    except HFValidationError as err:
+        raise WeakLFDError(f"invalid Hub repo id {repo_id!r}: {text(err)}") from None
+    except LocalTokenNotFoundError as err:
+        raise WeakLFDError(f"no Hugging Face token: {text(err)} ({_LOGIN_HINT})") from None
+    except HfHubHTTPError as err:
+        status = getattr(getattr(err, "response", None), "status_code", None)
+        raise WeakLFDError(
+            f"the Hugging Face Hub refused {action} {repo_id}" + (f" (HTTP {status})" if status else "")
+            + f": {text(err)} ({_LOGIN_HINT})"
+        ) from None
+    except _transport_errors() as err:
+        raise WeakLFDError(f"cannot reach the Hugging Face Hub: {text(err)} ({_LOGIN_HINT})") from None
+
+
 def push_dataset(path: str | Path, repo_id: str, token: str | None = None, private: bool = False) -> str:
     """Validate a dataset folder, create the Hub dataset repo if needed and upload the folder.
 
@@ -48,28 +76,15 @@ def push_dataset(path: str | Path, repo_id: str, token: str | None = None, priva
         WeakLFDError: no token, no network / offline mode, or the Hub refused a request.
     """
     import huggingface_hub
-    from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
 
     validate_dataset_dir(path)
     token = token or huggingface_hub.get_token()
     if not token:
         raise WeakLFDError(f"no Hugging Face token to push {repo_id} with ({_LOGIN_HINT})")
     api = huggingface_hub.HfApi(token=token)
-    try:
+    with hub_errors("pushing", repo_id):
         repo_url = api.create_repo(repo_id, repo_type="dataset", exist_ok=True, private=private)
         api.upload_folder(folder_path=str(path), repo_id=repo_id, repo_type="dataset")
-    except HFValidationError as err:
-        raise WeakLFDError(f"invalid Hub repo id {repo_id!r}: {_one_line(err)}") from None
-    except LocalTokenNotFoundError as err:
-        raise WeakLFDError(f"no Hugging Face token: {_one_line(err)} ({_LOGIN_HINT})") from None
-    except HfHubHTTPError as err:
-        status = getattr(getattr(err, "response", None), "status_code", None)
-        raise WeakLFDError(
-            f"the Hugging Face Hub refused pushing {repo_id}" + (f" (HTTP {status})" if status else "")
-            + f": {_one_line(err)} ({_LOGIN_HINT})"
-        ) from None
-    except _transport_errors() as err:
-        raise WeakLFDError(f"cannot reach the Hugging Face Hub: {_one_line(err)} ({_LOGIN_HINT})") from None
     if isinstance(repo_url, str):  # RepoUrl is a str
         return str(repo_url)
     return f"{huggingface_hub.constants.ENDPOINT}/datasets/{repo_id}"

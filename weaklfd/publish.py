@@ -13,15 +13,10 @@ import tempfile
 from pathlib import Path
 
 from weaklfd.errors import WeakLFDError
-from weaklfd.hub import _LOGIN_HINT, _one_line, _transport_errors
+from weaklfd.hub import _LOGIN_HINT, _one_line, hub_errors
 from weaklfd.pretrained import CONFIG_FILE, WEIGHTS_FILE, WeakLabelModel
 
 CARD_FILE = "README.md"
-
-
-def _scrub(text: str, token: str) -> str:
-    """The message with the token blanked, should a library ever echo it."""
-    return text.replace(token, "***") if token else text
 
 
 def check_model_folder(model_dir: str | Path, card: str | Path | None = None) -> Path:
@@ -63,7 +58,6 @@ def push_model(model_dir: str | Path, repo_id: str, card: str | Path | None = No
         WeakLFDError: no card, no token, no network / offline mode, or the Hub refused a request.
     """
     import huggingface_hub
-    from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
 
     model_dir = Path(model_dir)
     card_path = check_model_folder(model_dir, card)
@@ -75,24 +69,12 @@ def push_model(model_dir: str | Path, repo_id: str, card: str | Path | None = No
         stage = Path(tmp) / model_dir.name
         shutil.copytree(model_dir, stage, ignore=shutil.ignore_patterns(".*"))
         shutil.copyfile(card_path, stage / CARD_FILE)
-        try:
+        with hub_errors("publishing", repo_id, secret=token):
             repo_url = api.create_repo(repo_id, repo_type="model", exist_ok=True, private=private)
             api.upload_folder(
                 folder_path=str(stage), repo_id=repo_id, repo_type="model",
                 commit_message=f"weaklfd publish: {CONFIG_FILE}, {WEIGHTS_FILE} and the model card",
             )
-        except HFValidationError as err:
-            raise WeakLFDError(f"invalid Hub repo id {repo_id!r}: {_scrub(_one_line(err), token)}") from None
-        except LocalTokenNotFoundError as err:
-            raise WeakLFDError(f"no Hugging Face token: {_scrub(_one_line(err), token)} ({_LOGIN_HINT})") from None
-        except HfHubHTTPError as err:
-            status = getattr(getattr(err, "response", None), "status_code", None)
-            raise WeakLFDError(
-                f"the Hugging Face Hub refused publishing {repo_id}" + (f" (HTTP {status})" if status else "")
-                + f": {_scrub(_one_line(err), token)} ({_LOGIN_HINT})"
-            ) from None
-        except _transport_errors() as err:
-            raise WeakLFDError(f"cannot reach the Hugging Face Hub: {_scrub(_one_line(err), token)} ({_LOGIN_HINT})") from None
     if isinstance(repo_url, str):  # RepoUrl is a str
         return str(repo_url)
     return f"{huggingface_hub.constants.ENDPOINT}/{repo_id}"

@@ -27,9 +27,20 @@ TRAVERSAL_RANGE = (-2.0, 2.0)  # the paper's interpolation range of c_0 (pouring
 VALUE_CMAP = "viridis"
 
 
+PALETTE_COLORS = 256  # figures are stored as palette PNGs: the scene photographs made RGB traversals ~0.5 MB
+
+
 def _save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    path = Path(path)
-    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    """Render to a 256-colour palette PNG (fast octree; a fifth of the RGB size, indistinguishable here)."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    buffer = BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    buffer.seek(0)
+    image = Image.open(buffer).convert("RGB").quantize(PALETTE_COLORS, method=Image.Quantize.FASTOCTREE)
+    return write_atomic(Path(path), lambda tmp: image.save(tmp, format="png", optimize=True))
 
 
 def _new(figsize: tuple[float, float]) -> Figure:
@@ -49,6 +60,7 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
     variants = list(summary["variants"])
     combos = list(summary["variants"][variants[0]]["composition"])
     fig = _new((max(8.0, 1.3 * len(combos) + 2), 4.2))
+    fig.set_layout_engine("constrained")  # the legend below the axes without a band of empty space
     ax = fig.add_subplot(1, 1, 1)
     width = 0.8 / len(variants)
     colors = colormaps["tab10"]
@@ -57,7 +69,9 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
         mean = [comp[c]["acc_mean"] for c in combos]
         std = [comp[c]["acc_std"] for c in combos]
         x = np.arange(len(combos)) + (k - (len(variants) - 1) / 2) * width
-        ax.bar(x, mean, width, yerr=std, capsize=2, label=name, color=colors(k), error_kw={"elinewidth": 0.7})
+        # the std bar clipped to [0, 1]: an accuracy cannot leave it
+        yerr = [np.minimum(std, mean), np.minimum(std, 1.0 - np.asarray(mean))]
+        ax.bar(x, mean, width, yerr=yerr, capsize=2, label=name, color=colors(k), error_kw={"elinewidth": 0.7})
     chance = 1.0 / len(combos)
     ax.axhline(chance, color="gray", linestyle=":", linewidth=1)
     ax.text(len(combos) - 0.5, chance + 0.01, "chance", color="gray", fontsize=7, ha="right")
@@ -66,8 +80,7 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
     ax.set_ylabel("accuracy (all composed labels match)")
     groups = " x ".join(summary["composition_groups"])
     ax.set_title(f"{summary['task']} (simulated): compositions of {groups}, {summary['epochs']} epochs, seeds {summary['seeds']}", fontsize=10)
-    ax.legend(fontsize=7, ncol=len(variants), loc="upper center", bbox_to_anchor=(0.5, -0.18), frameon=False)
-    fig.subplots_adjust(bottom=0.3, left=0.07, right=0.99)
+    fig.legend(fontsize=7, ncol=len(variants), loc="outside lower center", frameon=False)
     return _save(fig, path)
 
 

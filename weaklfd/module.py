@@ -212,7 +212,8 @@ class WeakLabelModule(L.LightningModule):
         adversary_error = scene_loss(self.adversary(c.detach()), landmarks)
         frozen = torch.func.functional_call(self.adversary, {k: v.detach() for k, v in self.adversary.named_parameters()}, (c,))
         target = landmarks.reshape(len(landmarks), -1)
-        chance = scene_loss(torch.nan_to_num(target).mean(0, keepdim=True).expand_as(target), landmarks).detach()
+        # chance: always predicting the mean of the positions that were found (an unseen object is NaN)
+        chance = scene_loss(torch.nan_to_num(target.nanmean(0, keepdim=True)).expand_as(target), landmarks).detach()
         return adversary_error, -torch.minimum(scene_loss(frozen, landmarks), chance)
 
     def _log(self, logs: dict, batch_size: int) -> None:

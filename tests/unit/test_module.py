@@ -160,6 +160,18 @@ def test_the_adversary_term_pushes_c_away_only_up_to_chance():
     assert float(encoder_term) >= -chance - 1e-6  # capped: c is never rewarded beyond carrying nothing
 
 
+def test_the_adversary_cap_is_the_variance_of_the_objects_that_were_found():
+    module = WeakLabelModule(position_adversary=1.0)
+    nan = float("nan")
+    landmarks = torch.tensor([[[0.4, 0.2]], [[nan, nan]], [[0.0, -0.2]], [[nan, nan]]])
+    with torch.no_grad():  # an adversary far off, so the error is above chance and the cap binds
+        module.adversary[-1].bias.fill_(50.0)
+    _, encoder_term = module._position_adversary(torch.randn(4, 8), landmarks)
+    seen = landmarks[[0, 2]].reshape(2, 2)
+    chance = float(seen.var(0, correction=0).sum())  # 0.08: the mean of the two found, not of zeros in their place
+    assert float(encoder_term) == pytest.approx(-chance)
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="image_encoder must be one of"):
         WeakLabelModule(image_encoder="resnet")

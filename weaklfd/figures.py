@@ -91,12 +91,15 @@ def single_label_chart(summary: dict, path: str | Path) -> Path:
     labels = list(summary["variants"][variants[0]]["single"])
     cols = min(3, len(variants))
     rows = int(np.ceil(len(variants) / cols))
-    fig = _new((4.6 * cols, 2.9 * rows))
+    fig = _new((max(7.0, 4.6 * cols), 2.9 * rows + 0.4))
+    fig.set_layout_engine("constrained")  # one variant or six: titles and tick labels inside the canvas
     for k, (v, name) in enumerate(zip(variants, _names(variants))):
         ax = fig.add_subplot(rows, cols, k + 1)
         single = summary["variants"][v]["single"]
         x = np.arange(len(labels))
-        ax.bar(x, [single[l]["acc_mean"] for l in labels], yerr=[single[l]["acc_std"] for l in labels],
+        mean = np.array([single[l]["acc_mean"] for l in labels])
+        std = np.array([single[l]["acc_std"] for l in labels])
+        ax.bar(x, mean, yerr=[np.minimum(std, mean), np.minimum(std, 1.0 - mean)],  # clipped to [0, 1]
                color="tab:blue", capsize=2, error_kw={"elinewidth": 0.7}, label="ours (simulated)")
         if v in paper:
             ax.scatter(x, [paper[v][l]["acc_mean"] for l in labels], marker="_", s=200, color="black", label="paper")
@@ -106,8 +109,7 @@ def single_label_chart(summary: dict, path: str | Path) -> Path:
         ax.tick_params(axis="y", labelsize=7)
         if k == 0:
             ax.legend(fontsize=6, loc="lower left")
-    fig.suptitle(f"{summary['task']}: single-label accuracy, mean and std over test scenes and seeds", fontsize=10)
-    fig.subplots_adjust(hspace=0.6, wspace=0.25, top=0.88, bottom=0.12, left=0.05, right=0.99)
+    fig.suptitle(f"{summary['task']} (simulated): single-label accuracy, mean and std over test scenes and seeds", fontsize=10)
     return _save(fig, path)
 
 

@@ -97,12 +97,19 @@ model:
       tau_min: 0.5
       anneal_rate: 0.0003
       hard: false
+      label_logits: false
   latent_dim: 8
   image_code_dim: 4
   trajectory_code_dim: 32
   alpha: 1.0
   beta: 0.1
   gamma: 10.0
+  beta_unaligned: null
+  image_encoder: conv
+  scene_weight: 0.0
+  decoder_width: 20
+  time_features: 0
+  position_adversary: 0.0
   lr: 0.001
   betas:
   - 0.9
@@ -122,6 +129,6 @@ data:
   seed: 0
   num_workers: 0
   build_seed: 0
-run_name: gs_weak
+run_name: paper-gs_weak
 ckpt_path: null
 weights_only: null

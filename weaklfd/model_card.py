@@ -126,8 +126,9 @@ def eval_results(metrics: dict, dataset_id: str, dataset_name: str) -> list[Eval
         entry = entry if isinstance(entry, dict) else {}
         add("accuracy", f"accuracy: {label}", entry.get("acc_mean"))
         add("mae", f"landmark MAE of misclassified (normalised image coordinates): {label}", entry.get("mae"))
+    sampler = f" ({metrics['sampler']} sampler)" if isinstance(metrics.get("sampler"), str) else ""
     for combo, entry in _section(metrics, "composition").items():
-        add("accuracy", f"composition accuracy: {combo}", (entry or {}).get("acc_mean") if isinstance(entry, dict) else None)
+        add("accuracy", f"composition accuracy{sampler}: {combo}", (entry or {}).get("acc_mean") if isinstance(entry, dict) else None)
     dis = _section(metrics, "disentanglement")
     for key in DISENTANGLEMENT:
         add(key, key.replace("_", " ").replace("dci", "DCI").replace("mig", "MIG").replace("sap", "SAP"), dis.get(key))
@@ -160,7 +161,20 @@ def _composition_table(metrics: dict) -> str:
     comp = _section(metrics, "composition")
     if not comp:
         return "Not measured (compositions are measured for dabbing's force, duration and speed)."
-    return _table(["labels", "accuracy: all labels match (mean ± std over scenes)"], [[k, _mean_std(v)] for k, v in comp.items()])
+    by_sampler = metrics.get("composition_by_sampler") if isinstance(metrics.get("composition_by_sampler"), dict) else {}
+    if not by_sampler:
+        return _table(["labels", "accuracy: all labels match (mean ± std over scenes)"], [[k, _mean_std(v)] for k, v in comp.items()])
+    default = metrics.get("sampler")
+    names = list(by_sampler)
+    header = ["labels"] + [f"{n} (default)" if n == default else n for n in names]
+    rows = [[k] + [_mean_std((by_sampler[n] or {}).get(k) or {}) for n in names] for k in comp]
+    return (
+        "Accuracy: the share of trajectories whose composed labels all match (mean ± std over scenes), for "
+        "each sampler: `paper` is the paper's Algorithm 2 (the specified axes from their labels' Gaussians, "
+        "the rest from the prior), `conditional` draws the rest from the aggregate posterior given the "
+        "specified axes, `product` samples the product of the labels' Gaussians. The model-index holds "
+        f"the default sampler's (`{default}`).\n\n" + _table(header, rows)
+    )
 
 
 def _disentanglement_table(metrics: dict) -> str:
@@ -272,7 +286,8 @@ def _limitations(metrics: dict, config: dict) -> list[str]:
     weak = [f"{k} ({_mean_std(e)})" for k, e in _section(metrics, "composition").items()
             if isinstance(e, dict) and _number(e.get("acc_mean")) is not None and e["acc_mean"] < WEAK_COMPOSITION]
     if weak:
-        items.append(f"**Compositions below {WEAK_COMPOSITION:.2f}:** {', '.join(weak)}.")
+        sampler = f" ({metrics['sampler']} sampler)" if isinstance(metrics.get("sampler"), str) else ""
+        items.append(f"**Compositions below {WEAK_COMPOSITION:.2f}{sampler}:** {', '.join(weak)}.")
     if config.get("dtype") == "float16":
         check = config.get("float16_check") or {}
         items.append(

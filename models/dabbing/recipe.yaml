@@ -98,6 +98,12 @@ model:
   alpha: 1.0
   beta: 0.1
   gamma: 10.0
+  beta_unaligned: null
+  image_encoder: conv
+  scene_weight: 0.0
+  decoder_width: 20
+  time_features: 0
+  position_adversary: 0.0
   lr: 0.001
   betas:
   - 0.9
@@ -117,6 +123,6 @@ data:
   seed: 0
   num_workers: 0
   build_seed: 0
-run_name: vae_weak
+run_name: paper-vae_weak
 ckpt_path: null
 weights_only: null

@@ -97,6 +97,17 @@ def test_metrics_of_another_model_are_refused(export32, tmp_path, edit, match):
     assert not (tmp_path / "card.md").exists()
 
 
+def test_a_card_names_the_sampler_of_its_compositions_and_shows_every_sampler(export32, tmp_path):
+    metrics = fixture_metrics(export32)
+    paper = {k: {"acc_mean": 0.125, "acc_std": 0.01} for k in metrics["composition"]}
+    metrics.update(sampler="product", composition_by_sampler={"paper": paper, "product": metrics["composition"]})
+    card = ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "c.md"))
+    got = {r.metric_name: r.metric_value for r in card.data.eval_results}
+    assert got["composition accuracy (product sampler): hard long fast"] == pytest.approx(0.3)
+    assert not any(n.startswith("composition accuracy:") for n in got)
+    assert "| labels | paper | product (default) |" in card.text and "| hard long fast | 0.125 ± 0.010 | 0.300" in card.text
+
+
 def test_a_variant_written_otherwise_is_the_same_variant(export32, tmp_path):
     metrics = fixture_metrics(export32, variant="VAE-weak")
     assert ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "c.md")).data.eval_results

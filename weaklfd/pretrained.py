@@ -468,6 +468,14 @@ def label_agreement(a: WeakLabelModel, b: WeakLabelModel, scenes: list[np.ndarra
     }
 
 
+def _default_permissions(folder: Path) -> None:
+    """Give a staged folder the modes a plain mkdir and open would have (0777 / 0666 less the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    for path in [folder, *folder.rglob("*")]:
+        path.chmod((0o777 if path.is_dir() else 0o666) & ~umask)
+
+
 def export_checkpoint(
     ckpt: str | Path,
     out_dir: str | Path,
@@ -538,6 +546,7 @@ def export_checkpoint(
         model._save_pretrained(stage)
         del model._save_dtype
         WeakLabelModel.from_pretrained(stage)  # what was written loads
+        _default_permissions(stage)  # mkdtemp's folder (and safetensors' file) are private: 0700 / 0600
         if out_dir.exists():
             shutil.rmtree(out_dir)
         os.replace(stage, out_dir)

@@ -55,6 +55,17 @@ def test_export_generates_the_same_trajectories_as_the_checkpoint(smoke_ckpt, ex
     assert not np.array_equal(other.positions, model.generate(scene, "press hard", num=4, seed=7).positions)
 
 
+def test_an_export_folder_is_readable_like_any_folder_the_user_makes(export32):
+    import os
+    import stat
+
+    umask = os.umask(0)
+    os.umask(umask)
+    for path in [export32, *export32.rglob("*")]:
+        mode = stat.S_IMODE(path.stat().st_mode)
+        assert mode == (0o777 if path.is_dir() else 0o666) & ~umask, f"{path.name}: {oct(mode)}"
+
+
 def test_an_export_holds_weights_gaussians_and_ranges_but_no_optimiser_state(smoke_ckpt, export32):
     names = sorted(p.relative_to(export32).as_posix() for p in export32.rglob("*") if p.is_file())
     scenes = [f"examples/dabbing-scene-{k}.png" for k in range(100, 105)]  # the 5 held-out test scenes

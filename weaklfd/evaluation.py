@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from weaklfd.checkpoint import load_module, read_checkpoint
+from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
@@ -293,6 +293,40 @@ def work_units(schema: TaskSchema, scenes: int, num: int) -> int:
     return scenes * num * (len(schema.labels) + combos * len(SAMPLERS) + spatial)
 
 
+def _model_and_source(path: str | Path, recipe: str | None) -> tuple:
+    """The module to evaluate and metrics.json's ``model`` entry, from a Lightning checkpoint (its
+    bytes read once, then used) or an export folder (``weaklfd export``: the entry names the
+    checkpoint the export was made from, so a card can check that it describes that export)."""
+    from weaklfd.checkpoint import module_from_checkpoint
+
+    if Path(path).is_dir():
+        from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
+
+        model = WeakLabelModel.from_pretrained(path)
+        source = model.info.get("source") or {}
+        epoch = source.get("epoch")
+        return model.module.eval(), {
+            "variant": model.info.get("variant") or variant_name(dict(model.module.hparams)),
+            "recipe": recipe if recipe is not None else source.get("recipe"),
+            "epoch": None if epoch is None else int(epoch) + 1,
+            "global_step": source.get("global_step"),
+            "checkpoint": source.get("checkpoint"),
+            "checkpoint_sha256": source.get("checkpoint_sha256"),
+            "export": str(path),
+            "export_dtype": model.info.get("dtype"),
+            "weights_sha256": sha256_file(Path(path) / WEIGHTS_FILE),
+        }
+    raw = read_checkpoint(path)
+    return module_from_checkpoint(raw, where=f"checkpoint {path}"), {
+        "variant": variant_name(dict(raw["hyper_parameters"])),
+        "recipe": recipe,
+        "epoch": int(raw.get("epoch", -1)) + 1,  # epochs completed (Lightning stores the 0-based index)
+        "global_step": int(raw.get("global_step", 0)),
+        "checkpoint": str(path),
+        "checkpoint_sha256": sha256_file(path),
+    }
+
+
 def evaluate_model(
     ckpt: str | Path,
     data: str | Path = "weak-label-lfd",
@@ -317,8 +351,7 @@ def evaluate_model(
         raise EvaluationError(f"--num must be a positive integer, got {num}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
-    raw = read_checkpoint(ckpt)
-    module = load_module(ckpt)
+    module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
@@ -338,14 +371,7 @@ def evaluate_model(
     scores["factors"] = [SIM_PREFIX + "label_" + g.name for g in schema.groups]
     return {
         "task": schema.task,
-        "model": {
-            "variant": variant_name(dict(raw["hyper_parameters"])),
-            "recipe": recipe,
-            "epoch": int(raw.get("epoch", -1)) + 1,  # epochs completed (Lightning stores the 0-based index)
-            "global_step": int(raw.get("global_step", 0)),
-            "checkpoint": str(ckpt),
-            "checkpoint_sha256": sha256_file(ckpt),
-        },
+        "model": model_info,
         "single": single,
         "composition": by_sampler[DEFAULT_SAMPLER],
         "sampler": DEFAULT_SAMPLER,

@@ -285,3 +285,15 @@ def test_every_latent_family_round_trips(tmp_path, regularizer, gamma, variant):
     image = torch.rand(3, 128, 128)
     a, b = module.generate(image, {2: 1}, 2, 0), loaded.module.generate(image, {2: 1}, 2, 0)
     assert torch.allclose(a["normalized"], b["normalized"], atol=0.05)
+
+
+def test_an_export_folder_is_evaluated_like_its_checkpoint(smoke_ckpt, export32, small_data):
+    from weaklfd.evaluation import evaluate_model
+    from weaklfd.provenance import sha256_file
+
+    from_export = evaluate_model(export32, small_data, num=3, seed=0)
+    from_ckpt = evaluate_model(smoke_ckpt, small_data, num=3, seed=0)
+    model = from_export["model"]
+    assert model["checkpoint_sha256"] == sha256_file(smoke_ckpt) and model["export_dtype"] == "float32"
+    assert model["epoch"] == from_ckpt["model"]["epoch"] and model["variant"] == from_ckpt["model"]["variant"]
+    assert from_export["single"] == from_ckpt["single"]  # float32 export: the same weights, the same draws

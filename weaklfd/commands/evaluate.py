@@ -35,7 +35,7 @@ def count(text: str, flag: str, minimum: int = 1) -> int:
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("evaluate", help="heuristic accuracy of generated trajectories, disentanglement; metrics.json")
-    p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint")
+    p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt) or an export folder (weaklfd export, e.g. models/dabbing)")
     p.add_argument("--data", default="weak-label-lfd", help="dataset folder with the test scenes")
     p.add_argument("--out", default=None, help="folder for metrics.json (and figures/ with --figures)")
     p.add_argument("--num", default="100", help="trajectories per scene and label (paper: 1000)")

@@ -15,7 +15,7 @@ from weaklfd.commands.data import seed_type
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("generate", help="generate trajectories from a label or a composition of labels")
-    p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt)")
+    p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt) or an export folder (weaklfd export, e.g. models/dabbing)")
     p.add_argument("--image", required=True, help="the scene: a 128x128 RGB image")
     p.add_argument("--spec", required=True, help='what to do, e.g. "press softly and slowly behind the cube"')
     p.add_argument("--num", type=int, default=5, help="trajectories to generate, 1 .. 1000 (default 5)")

@@ -63,8 +63,12 @@ def test_study_writes_tables_metrics_and_figures(study, recipes):
     pooled = summary["variants"]["vae_weak"]
     assert set(pooled["composition_by_sampler"]) == {"paper", "conditional", "product"}
     assert {"corr", "offset_error", "image_code_std"} <= set(pooled["scene_following"])
+    from PIL import Image
+
     for name in ("composition.png", "single_labels.png", "vae_weak_traversal_force.png", "vae_label_gaussians.png"):
-        assert (out / "figures" / name).stat().st_size > 10_000
+        with Image.open(out / "figures" / name) as image:  # a palette PNG: judged by its pixels, not its bytes
+            assert image.format == "PNG" and image.width >= 700 and image.height >= 250
+            assert len(image.getcolors(maxcolors=256) or range(257)) >= 16  # drawn, not blank
     for v in VARIANTS:
         run = json.loads((out / "eval" / v / "seed_0" / "metrics.json").read_text())
         assert run["model"]["variant"] == v and run["model"]["epoch"] == 1

@@ -49,6 +49,12 @@ def _new(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
+def _accuracy_error_bars(mean, std) -> list[np.ndarray]:
+    """Lower and upper std bars of accuracies, clipped to [0, 1]: an accuracy cannot leave it."""
+    mean, std = np.asarray(mean, dtype=float), np.asarray(std, dtype=float)
+    return [np.minimum(std, mean), np.minimum(std, 1.0 - mean)]
+
+
 def _names(variants):
     from weaklfd.reproduce import PAPER_NAMES
 
@@ -69,9 +75,7 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
         mean = [comp[c]["acc_mean"] for c in combos]
         std = [comp[c]["acc_std"] for c in combos]
         x = np.arange(len(combos)) + (k - (len(variants) - 1) / 2) * width
-        # the std bar clipped to [0, 1]: an accuracy cannot leave it
-        yerr = [np.minimum(std, mean), np.minimum(std, 1.0 - np.asarray(mean))]
-        ax.bar(x, mean, width, yerr=yerr, capsize=2, label=name, color=colors(k), error_kw={"elinewidth": 0.7})
+        ax.bar(x, mean, width, yerr=_accuracy_error_bars(mean, std), capsize=2, label=name, color=colors(k), error_kw={"elinewidth": 0.7})
     chance = 1.0 / len(combos)
     ax.axhline(chance, color="gray", linestyle=":", linewidth=1)
     ax.text(len(combos) - 0.5, chance + 0.01, "chance", color="gray", fontsize=7, ha="right")
@@ -97,9 +101,8 @@ def single_label_chart(summary: dict, path: str | Path) -> Path:
         ax = fig.add_subplot(rows, cols, k + 1)
         single = summary["variants"][v]["single"]
         x = np.arange(len(labels))
-        mean = np.array([single[l]["acc_mean"] for l in labels])
-        std = np.array([single[l]["acc_std"] for l in labels])
-        ax.bar(x, mean, yerr=[np.minimum(std, mean), np.minimum(std, 1.0 - mean)],  # clipped to [0, 1]
+        mean, std = [single[l]["acc_mean"] for l in labels], [single[l]["acc_std"] for l in labels]
+        ax.bar(x, mean, yerr=_accuracy_error_bars(mean, std),
                color="tab:blue", capsize=2, error_kw={"elinewidth": 0.7}, label="ours (simulated)")
         if v in paper:
             ax.scatter(x, [paper[v][l]["acc_mean"] for l in labels], marker="_", s=200, color="black", label="paper")

@@ -126,9 +126,8 @@ def eval_results(metrics: dict, dataset_id: str, dataset_name: str) -> list[Eval
         entry = entry if isinstance(entry, dict) else {}
         add("accuracy", f"accuracy: {label}", entry.get("acc_mean"))
         add("mae", f"landmark MAE of misclassified (normalised image coordinates): {label}", entry.get("mae"))
-    sampler = f" ({metrics['sampler']} sampler)" if isinstance(metrics.get("sampler"), str) else ""
     for combo, entry in _section(metrics, "composition").items():
-        add("accuracy", f"composition accuracy{sampler}: {combo}", (entry or {}).get("acc_mean") if isinstance(entry, dict) else None)
+        add("accuracy", f"composition accuracy{_sampler_note(metrics)}: {combo}", (entry or {}).get("acc_mean") if isinstance(entry, dict) else None)
     dis = _section(metrics, "disentanglement")
     for key in DISENTANGLEMENT:
         add(key, key.replace("_", " ").replace("dci", "DCI").replace("mig", "MIG").replace("sap", "SAP"), dis.get(key))
@@ -155,6 +154,11 @@ def _single_table(metrics: dict, config: dict) -> str:
         entry = entry if isinstance(entry, dict) else {}
         rows.append([group_of.get(label, "?"), label, _mean_std(entry), _fmt(entry.get("mae"))])
     return _table(["group", "label", "accuracy (mean ± std over scenes)", "landmark MAE of misclassified (normalised image coords)"], rows)
+
+
+def _sampler_note(metrics: dict) -> str:
+    """`` (product sampler)`` after the name of a composition figure, when metrics.json names its sampler."""
+    return f" ({metrics['sampler']} sampler)" if isinstance(metrics.get("sampler"), str) else ""
 
 
 def _composition_table(metrics: dict) -> str:
@@ -286,8 +290,7 @@ def _limitations(metrics: dict, config: dict) -> list[str]:
     weak = [f"{k} ({_mean_std(e)})" for k, e in _section(metrics, "composition").items()
             if isinstance(e, dict) and _number(e.get("acc_mean")) is not None and e["acc_mean"] < WEAK_COMPOSITION]
     if weak:
-        sampler = f" ({metrics['sampler']} sampler)" if isinstance(metrics.get("sampler"), str) else ""
-        items.append(f"**Compositions below {WEAK_COMPOSITION:.2f}{sampler}:** {', '.join(weak)}.")
+        items.append(f"**Compositions below {WEAK_COMPOSITION:.2f}{_sampler_note(metrics)}:** {', '.join(weak)}.")
     if config.get("dtype") == "float16":
         check = config.get("float16_check") or {}
         items.append(

@@ -147,6 +147,13 @@ def _to_image_tensor(image) -> tuple[torch.Tensor, np.ndarray]:
     return torch.from_numpy(rgb.copy()).permute(2, 0, 1).float() / 255.0, rgb
 
 
+def _default_mode(path: Path) -> None:
+    """Give a file or folder the mode a plain open or mkdir would have (0666 / 0777 less the umask)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    path.chmod((0o777 if path.is_dir() else 0o666) & ~umask)
+
+
 class WeakLabelModel(
     ModelHubMixin,
     library_name="weaklfd",
@@ -264,6 +271,7 @@ class WeakLabelModel(
 
         dtype = getattr(self, "_save_dtype", "float32")
         save_file(self.state_tensors(dtype), str(save_directory / WEIGHTS_FILE), metadata={"format": "pt", "weaklfd": FORMAT})
+        _default_mode(save_directory / WEIGHTS_FILE)  # safetensors writes its file 0600
         (save_directory / CONFIG_FILE).write_text(json.dumps(self.config(dtype), indent=2, sort_keys=True) + "\n")
 
     def save_pretrained(self, save_directory: str | Path, *, dtype: str = "float32", **kwargs) -> str | None:  # type: ignore[override]
@@ -468,14 +476,6 @@ def label_agreement(a: WeakLabelModel, b: WeakLabelModel, scenes: list[np.ndarra
     }
 
 
-def _default_permissions(folder: Path) -> None:
-    """Give a staged folder the modes a plain mkdir and open would have (0777 / 0666 less the umask)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    for path in [folder, *folder.rglob("*")]:
-        path.chmod((0o777 if path.is_dir() else 0o666) & ~umask)
-
-
 def export_checkpoint(
     ckpt: str | Path,
     out_dir: str | Path,
@@ -546,7 +546,7 @@ def export_checkpoint(
         model._save_pretrained(stage)
         del model._save_dtype
         WeakLabelModel.from_pretrained(stage)  # what was written loads
-        _default_permissions(stage)  # mkdtemp's folder (and safetensors' file) are private: 0700 / 0600
+        _default_mode(stage)  # mkdtemp makes its folder 0700
         if out_dir.exists():
             shutil.rmtree(out_dir)
         os.replace(stage, out_dir)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import shutil
+import stat
 
 import huggingface_hub
 import numpy as np
@@ -56,9 +58,6 @@ def test_export_generates_the_same_trajectories_as_the_checkpoint(smoke_ckpt, ex
 
 
 def test_an_export_folder_is_readable_like_any_folder_the_user_makes(export32):
-    import os
-    import stat
-
     umask = os.umask(0)
     os.umask(umask)
     for path in [export32, *export32.rglob("*")]:
@@ -221,6 +220,9 @@ def test_save_pretrained_round_trips(export32, tmp_path):
     model = WeakLabelModel.from_pretrained(export32)
     model.save_pretrained(tmp_path / "again")
     assert {p.name for p in (tmp_path / "again").iterdir()} == {"config.json", "model.safetensors", "README.md"}
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE((tmp_path / "again" / "model.safetensors").stat().st_mode) == 0o666 & ~umask  # safetensors writes 0600
     again = WeakLabelModel.from_pretrained(tmp_path / "again")
     for key, value in model.module.state_dict().items():
         assert torch.equal(value, again.module.state_dict()[key]), key

@@ -2,6 +2,9 @@
 
 - ``bench_train``: per-step time of Lightning's fit against a plain PyTorch loop over the same
   model, batches and optimiser, interleaved in one process; medians over repeats.
+- ``bench_speedups``: Lightning fit steps of the reference layout (Adam's per-tensor loop,
+  contiguous image convolutions) against the project's (fused Adam, channels-last convolutions),
+  interleaved, with the losses of both checked to agree step by step.
 - ``bench_build``: seconds to simulate and write both datasets.
 """
 
@@ -88,6 +91,90 @@ def bench_train(data: str = "weak-label-lfd", task: str = "dabbing", steps: int 
     return {"lightning_s": lightning, "plain_s": plain, "ratio": lightning / plain, "runs": times,
             "cpu_lightning_s": cpu_l, "cpu_plain_s": cpu_p, "cpu_ratio": cpu_l / cpu_p, "cpu_runs": cpu,
             "steps": steps, "repeats": repeats, "threads": torch.get_num_threads()}
+
+
+class _LossRecorder(L.Callback):
+    def __init__(self):
+        self.losses = []
+
+    def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
+        loss = outputs["loss"] if isinstance(outputs, dict) else outputs
+        self.losses.append(float(loss))
+
+
+def reference_layout(module):
+    """``module`` as the project ran before its speed-ups: Adam's per-parameter loop (not fused) and
+    the image convolutions in contiguous (NCHW) memory. In place; returns the module."""
+    encoder = module.image_encoder
+    if hasattr(encoder, "memory_format"):
+        encoder.memory_format = torch.contiguous_format  # instance attribute: this module only
+        encoder.convs.to(memory_format=torch.contiguous_format)
+    configure = module.configure_optimizers
+
+    def unfused():
+        opts = configure()
+        for opt in opts if isinstance(opts, tuple) else (opts,):
+            for group in opt.param_groups:
+                group["fused"] = False
+        return opts
+
+    module.configure_optimizers = unfused
+    return module
+
+
+def _fit_steps(module, loader, steps: int, warmup: int, variant: str):
+    timer, losses = _StepTimer(warmup), _LossRecorder()
+    trainer = L.Trainer(
+        max_steps=warmup + steps, limit_val_batches=0, num_sanity_val_steps=0, logger=False,
+        enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False,
+        accelerator="cpu", devices=1, callbacks=[timer, losses], deterministic=True,
+    )
+    trainer.fit(module, train_dataloaders=loader)
+    return (timer.cpu_end - timer.cpu_start) / steps, (timer.end - timer.start) / steps, losses.losses
+
+
+def bench_speedups(
+    data: str = "weak-label-lfd", task: str = "dabbing", steps: int = 100, warmup: int = 10, repeats: int = 5,
+    recipe: str | None = None,
+) -> dict:
+    """Per-step CPU time of Lightning fit, reference layout vs the project's, interleaved repeat by repeat.
+
+    Both start from the same weights (the recipe's model, or the default VAE-weak) and see the same
+    batches; the losses of every step are compared (they differ only by floating-point rounding).
+    CPU time of the process (``time.process_time``), which other jobs on a shared machine inflate
+    less than wall time; wall time is reported too.
+    """
+    from datamodules import WeakLabelDataModule
+    from weaklfd.module import WeakLabelModule
+
+    dm = WeakLabelDataModule(path=data, task=task)
+    dm.prepare_data()
+    dm.setup("fit")
+    if len(dm.train_dataloader()) < warmup + steps:
+        raise ValueError(f"the train loader has {len(dm.train_dataloader())} batches; ask for fewer steps")
+    kwargs = {}
+    if recipe is not None:  # its model: section (the regulariser as its class_path dict, which the module takes)
+        import yaml
+
+        kwargs = dict((yaml.safe_load(Path(recipe).read_text(encoding="utf-8")) or {}).get("model") or {})
+    torch.manual_seed(0)
+    base = WeakLabelModule(task=task, group_sizes=dm.group_sizes, group_axes=dm.group_axes, **kwargs)
+    cpu, wall, losses = {"reference": [], "project": []}, {"reference": [], "project": []}, {}
+    for _ in range(repeats):
+        for name in ("reference", "project"):
+            module = copy.deepcopy(base)
+            if name == "reference":
+                reference_layout(module)
+            used, spent, seen = _fit_steps(module, dm.train_dataloader(), steps, warmup, name)
+            cpu[name].append(used)
+            wall[name].append(spent)
+            losses[name] = seen
+    ref, new = losses["reference"], losses["project"]
+    rel = max(abs(a - b) / max(abs(a), 1e-12) for a, b in zip(ref, new))
+    med = {k: statistics.median(v) for k, v in cpu.items()}
+    return {"cpu_s": med, "cpu_runs": cpu, "wall_s": {k: statistics.median(v) for k, v in wall.items()}, "wall_runs": wall,
+            "ratio": med["project"] / med["reference"], "loss_max_rel_diff": rel, "steps": steps, "repeats": repeats,
+            "threads": torch.get_num_threads(), "recipe": recipe or "WeakLabelModule defaults (the paper's VAE-weak)"}
 
 
 def bench_build(repeats: int = 3, seed: int = 0) -> dict:

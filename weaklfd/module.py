@@ -289,10 +289,13 @@ class WeakLabelModule(L.LightningModule):
         hp = self.hparams
         disc = set(self.regularizer.discriminator.parameters()) if self.regularizer.adversarial else set()
         ae = [p for p in self.parameters() if p not in disc]
-        opt = torch.optim.Adam(ae, lr=hp.lr, betas=tuple(hp.betas), eps=hp.eps, weight_decay=hp.weight_decay)
+        # fused: one kernel for every parameter's update instead of a Python loop of ~10 ops per tensor;
+        # the same update (a training step is faster: weaklfd bench speedups)
+        fused = all(p.device.type in ("cpu", "cuda") for p in self.parameters())
+        opt = torch.optim.Adam(ae, lr=hp.lr, betas=tuple(hp.betas), eps=hp.eps, weight_decay=hp.weight_decay, fused=fused)
         if not disc:
             return opt
-        return opt, torch.optim.Adam(list(disc), lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps)
+        return opt, torch.optim.Adam(list(disc), lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps, fused=fused)
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
         task = checkpoint.get("hyper_parameters", {}).get("task")

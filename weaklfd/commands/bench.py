@@ -2,6 +2,7 @@
 
     weaklfd bench train --data weak-label-lfd --steps 60 --repeats 5
     weaklfd bench profile --steps 40                 # where a training step's time goes
+    weaklfd bench speedups --recipe recipes/paper/vae_weak.yaml   # fused Adam + channels-last vs before
     weaklfd bench eval --num 1000                    # the 50,000-trajectory single-label protocol, FK throughput
     weaklfd bench build --repeats 3
 """
@@ -28,6 +29,14 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     pr.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))
     pr.add_argument("--steps", type=int, default=40, help="profiled steps")
     pr.set_defaults(run=_profile)
+    sp = which.add_parser("speedups", help="fit steps before and after the speed-ups (fused Adam, channels-last convolutions)")
+    sp.add_argument("--data", default="weak-label-lfd", help="dataset folder (built if missing)")
+    sp.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))
+    sp.add_argument("--recipe", default=None, help="a recipe whose model to time (default: the paper's VAE-weak)")
+    sp.add_argument("--steps", type=int, default=100, help="timed steps per run")
+    sp.add_argument("--warmup", type=int, default=10, help="untimed steps first")
+    sp.add_argument("--repeats", type=int, default=5, help="interleaved runs of each")
+    sp.set_defaults(run=_speedups)
     e = which.add_parser("eval", help="seconds of the full single-label protocol; FK throughput vs pytorch-kinematics")
     e.add_argument("--data", default="weak-label-lfd", help="dataset folder")
     e.add_argument("--ckpt", default=None, help="a dabbing checkpoint (default: a fresh model; the cost does not depend on weights)")
@@ -62,6 +71,19 @@ def _build(args: argparse.Namespace) -> int:
     r = bench_build(args.repeats)
     runs = ", ".join(f"{t:.1f}" for t in r["runs"])
     Console().print(f"build both datasets: median {r['median_s']:.1f} s  (runs: {runs})")
+    return 0
+
+
+def _speedups(args: argparse.Namespace) -> int:
+    from weaklfd.bench import bench_speedups
+
+    r = bench_speedups(args.data, args.task, args.steps, args.warmup, args.repeats, args.recipe)
+    console = Console()
+    console.print(f"{r['recipe']}: Lightning fit, {r['steps']} steps per run, {r['repeats']} interleaved repeats, torch threads {r['threads']}")
+    for name, what in (("reference", "reference (Adam loop, NCHW convs)"), ("project", "project (fused Adam, channels-last)")):
+        runs = ", ".join(f"{1000 * t:.1f}" for t in r["cpu_runs"][name])
+        console.print(f"{what:36s} median {1000 * r['cpu_s'][name]:.2f} ms CPU/step, wall {1000 * r['wall_s'][name]:.2f}  (CPU runs: {runs})")
+    console.print(f"ratio project / reference (CPU): {r['ratio']:.3f}; losses agree to {r['loss_max_rel_diff']:.1e} (max relative difference over a run)")
     return 0
 
 

@@ -20,7 +20,13 @@ class ImageEncoder(nn.Module):
         channels: output channels of the five convolutions.
         hidden: width of the fully connected layer.
         image_size: side of the square input image.
+
+    The convolutions run in channels-last memory format (weights and input): the same values, and on
+    this project's 2-core CPU a training step is faster (``weaklfd bench speedups``). Set
+    ``memory_format`` to ``torch.contiguous_format`` (and move the weights) for the reference layout.
     """
+
+    memory_format = torch.channels_last
 
     def __init__(
         self,
@@ -34,14 +40,14 @@ class ImageEncoder(nn.Module):
         for c_out in channels:
             layers += [nn.Conv2d(c_in, c_out, kernel_size=3, padding=1, stride=2), nn.ReLU()]
             c_in = c_out
-        self.convs = nn.Sequential(*layers)
+        self.convs = nn.Sequential(*layers).to(memory_format=self.memory_format)
         side = image_size // 2 ** len(channels)
         self.fc = nn.Sequential(nn.Flatten(), nn.Linear(c_in * side * side, hidden), nn.ReLU(), nn.Linear(hidden, code_dim))
         self.code_dim = code_dim
 
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         """(B, 3, H, W) in [0, 1] -> (B, code_dim)."""
-        return self.fc(self.convs(image))
+        return self.fc(self.convs(image.contiguous(memory_format=self.memory_format)))
 
 
 class TrajectoryEncoder(nn.Module):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import torch
+
 
 def test_bench_eval_counts_and_fk(dataset_dir):
     from weaklfd.bench import bench_eval
@@ -23,3 +25,20 @@ def test_profile_parts_add_up(dataset_dir):
     assert sum(r["forward"].values()) <= per["losses"] * 1.05
     assert r["parameters"]["trajectory_encoder"] > 1_000_000  # the 4800-wide FC
     assert r["ops"] and all(ms >= 0 for _, ms, _ in r["ops"])
+
+
+def test_speedups_compares_the_two_layouts_on_the_same_losses(dataset_dir):
+    from weaklfd.bench import bench_speedups, reference_layout
+    from weaklfd.module import WeakLabelModule
+
+    module = WeakLabelModule()
+    opt = module.configure_optimizers()
+    assert opt.param_groups[0]["fused"] is True
+    reference_layout(module)
+    assert module.configure_optimizers().param_groups[0]["fused"] is False
+    assert module.image_encoder.convs[0].weight.is_contiguous()
+    assert WeakLabelModule().image_encoder.memory_format is torch.channels_last  # the instance's switch only
+
+    r = bench_speedups(str(dataset_dir), steps=3, warmup=1, repeats=1)
+    assert set(r["cpu_s"]) == {"reference", "project"} and all(v > 0 for v in r["cpu_s"].values())
+    assert r["loss_max_rel_diff"] < 1e-4  # four steps: rounding has not yet drifted

@@ -130,3 +130,19 @@ def test_axis_weights_scale_each_axis_kl():
     reg.set_axis_weights(torch.tensor([1.0, 10.0, 10.0, 10.0]))
     _, weighted, _ = reg.sample(mean, torch.zeros(3, 4), 0, torch.Generator().manual_seed(0))
     assert float(kl) == pytest.approx(4 * 0.5) and float(weighted) == pytest.approx(31 * 0.5)
+
+
+def test_channels_last_image_encoder_computes_what_the_contiguous_one_does():
+    torch.manual_seed(0)
+    enc = ImageEncoder()
+    assert enc.convs[0].weight.is_contiguous(memory_format=torch.channels_last)
+    image = torch.rand(4, 3, 128, 128)
+    fast = enc(image)
+    enc.memory_format = torch.contiguous_format
+    enc.convs.to(memory_format=torch.contiguous_format)
+    assert enc.convs[0].weight.is_contiguous()
+    torch.testing.assert_close(fast, enc(image), rtol=1e-5, atol=1e-6)
+    # a state dict saved from either layout loads into the other (safetensors needs contiguous tensors)
+    other = ImageEncoder()
+    other.load_state_dict({k: v.contiguous() for k, v in enc.state_dict().items()})
+    torch.testing.assert_close(other(image), fast, rtol=1e-5, atol=1e-6)

@@ -34,15 +34,10 @@ class _StepTimer(L.Callback):
         self.end, self.cpu_end = time.perf_counter(), time.process_time()
 
 
-def _lightning_steps(module, loader, steps: int, warmup: int) -> float:
-    timer = _StepTimer(warmup)
-    trainer = L.Trainer(
-        max_steps=warmup + steps, limit_val_batches=0, num_sanity_val_steps=0, logger=False,
-        enable_checkpointing=False, enable_progress_bar=False, enable_model_summary=False,
-        accelerator="cpu", devices=1, callbacks=[timer],
-    )
-    trainer.fit(module, train_dataloaders=loader)
-    return (timer.end - timer.start) / steps, (timer.cpu_end - timer.cpu_start) / steps
+def _lightning_steps(module, loader, steps: int, warmup: int) -> tuple[float, float]:
+    """(wall, CPU) seconds per step of Lightning fit."""
+    used, spent, _ = _fit_steps(module, loader, steps, warmup)
+    return spent, used
 
 
 def _plain_steps(module, loader, steps: int, warmup: int) -> float:
@@ -122,7 +117,8 @@ def reference_layout(module):
     return module
 
 
-def _fit_steps(module, loader, steps: int, warmup: int, variant: str):
+def _fit_steps(module, loader, steps: int, warmup: int) -> tuple[float, float, list[float]]:
+    """(CPU, wall) seconds per step of Lightning fit after ``warmup`` steps, and every step's loss."""
     timer, losses = _StepTimer(warmup), _LossRecorder()
     trainer = L.Trainer(
         max_steps=warmup + steps, limit_val_batches=0, num_sanity_val_steps=0, logger=False,
@@ -165,7 +161,7 @@ def bench_speedups(
             module = copy.deepcopy(base)
             if name == "reference":
                 reference_layout(module)
-            used, spent, seen = _fit_steps(module, dm.train_dataloader(), steps, warmup, name)
+            used, spent, seen = _fit_steps(module, dm.train_dataloader(), steps, warmup)
             cpu[name].append(used)
             wall[name].append(spent)
             losses[name] = seen

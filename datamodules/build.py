@@ -205,6 +205,7 @@ def build_dataset(
     progress: bool = True,
     heuristic_thresholds: Mapping[str, Any] | None = None,
     variability: str = "realistic",
+    demos_per_label: int | None = None,
 ) -> Path:
     """Simulate every task and write the dataset folder.
 
@@ -218,6 +219,9 @@ def build_dataset(
         heuristic_thresholds: thresholds listed in the card; the paper's values if None.
         variability: the simulated demonstrators, ``realistic`` (default) or ``clean``; passed to
             the default simulator (a given ``simulate_fn`` is called as is).
+        demos_per_label: train demonstrations per label of every task (None: the paper's, 10 for
+            dabbing and 20 for pouring); the test split is the same whatever the number. Recorded
+            in ``robot.json`` and the card when given.
 
     Returns:
         The folder written.
@@ -239,15 +243,24 @@ def build_dataset(
 
     if variability not in VARIABILITIES:
         raise DatasetError(f"unknown variability {variability!r}; choices are: {', '.join(VARIABILITIES)}")
+    if demos_per_label is not None and (isinstance(demos_per_label, bool) or not isinstance(demos_per_label, int) or demos_per_label < 1):
+        raise DatasetError(f"demos per label must be a positive integer, got {demos_per_label!r}")
     check_target(out, overwrite)  # fail before minutes of simulation
     if simulate_fn is None:
         simulate_fn = _default_simulate()
         params = inspect.signature(simulate_fn).parameters
         if "variability" in params or any(p.kind is p.VAR_KEYWORD for p in params.values()):  # a stand-in may not take it
             simulate_fn = functools.partial(simulate_fn, variability=variability)
+            if demos_per_label is not None:
+                simulate_fn = functools.partial(simulate_fn, demos_per_label=demos_per_label)
+    elif demos_per_label is not None:
+        raise DatasetError("demos_per_label is passed to the default simulator only; give it to your simulate_fn")
     from weaklfd.sim.demonstrations import recording_metadata
 
     metadata = {task: recording_metadata(task, variability) for task in tasks}
+    if demos_per_label is not None:
+        for task in tasks:
+            metadata[task]["demos_per_label"] = demos_per_label
     bar = Progress(
         TextColumn("{task.description:>8}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=Console(stderr=True), disable=not progress,
@@ -256,7 +269,8 @@ def build_dataset(
         splits_by_task = {}
         for task in tasks:
             schema = task_schema(task)
-            bar_id = bar.add_task(task, total=schema.num_train + schema.test_scenes * len(schema.labels))
+            train = schema.num_train if demos_per_label is None else demos_per_label * len(schema.labels)
+            bar_id = bar.add_task(task, total=train + schema.test_scenes * len(schema.labels))
             splits_by_task[task] = simulate_task(task, seed, simulate_fn, lambda k, i=bar_id: bar.advance(i, k))
         write_folder(tmp, splits_by_task, source="simulated", seed=seed, heuristic_thresholds=heuristic_thresholds,
                      metadata_by_task=metadata)

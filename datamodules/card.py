@@ -107,8 +107,10 @@ def _splits_table(summaries: Mapping[str, Mapping[str, SplitSummary]]) -> str:
     rows = ["| config | split | rows | protocol |", "|---|---|---|---|"]
     for task, splits in summaries.items():
         schema = task_schema(task)
+        n_train = splits["train"].num_examples if "train" in splits else schema.num_train
+        per_label = f"{n_train // len(schema.labels)} per label = " if n_train % len(schema.labels) == 0 else ""
         protocol = {
-            "train": f"{schema.demos_per_label} per label = {schema.num_train} demonstrations",
+            "train": f"{per_label}{n_train} demonstrations",
             "test": f"{schema.test_scenes} held-out scenes x 1 per label = {schema.test_scenes * len(schema.labels)}",
         }
         for split, summary in splits.items():
@@ -232,7 +234,9 @@ def render_card(
         "generation": _GENERATION_SIMULATED if simulated else _GENERATION_IMPORTED,
         "provenance": f"weaklfd {version}, " + (f"simulator seed {seed}" if simulated else "`weaklfd data import`")
         + "".join(sorted({f", {m['variability']} demonstrators" for m in (metadata_by_task or {}).values()
-                          if simulated and "variability" in m})),
+                          if simulated and "variability" in m}))
+        + "".join(f", {m['demos_per_label']} train demonstrations per label for {t} (the paper: {task_schema(t).demos_per_label})"
+                  for t, m in sorted((metadata_by_task or {}).items()) if simulated and "demos_per_label" in m),
         "protocol": "; ".join(
             f"{s.demos_per_label} demonstrations per label for {s.task} ({len(s.labels)} labels = {s.num_train})"
             for s in map(task_schema, ("dabbing", "pouring"))

@@ -203,3 +203,24 @@ def test_test_scenes_are_held_out(dataset_dir, task):
     train_xyz = train["sim_object_xyz"].reshape(len(train["scene_id"]), -1)
     for xyz in np.unique(test["sim_object_xyz"].reshape(len(test["scene_id"]), -1), axis=0):
         assert np.abs(train_xyz - xyz).max(axis=1).min() > 1e-4  # no train scene has the same objects
+
+
+def test_more_or_fewer_train_demonstrations_keep_the_test_split(dataset_dir):
+    from weaklfd.sim.demonstrations import simulate
+
+    paper = {split: _load(dataset_dir, "dabbing", split) for split in ("train", "test")}
+    fewer, more = simulate("dabbing", 0, demos_per_label=1), simulate("dabbing", 0, demos_per_label=11)
+    for build in (fewer, more):
+        for column in ("demo_id", "scene_id", "label", "joint_positions", "joint_efforts", "image"):
+            assert np.array_equal(np.stack(build["test"][column]), paper["test"][column]), column
+    assert len(fewer["train"]["demo_id"]) == 10 and len(more["train"]["demo_id"]) == 110
+    # fewer: the first demonstration of each label of the paper-sized build, unchanged
+    rows = [list(paper["train"]["demo_id"]).index(i) for i in fewer["train"]["demo_id"]]
+    assert np.array_equal(np.stack(fewer["train"]["joint_positions"]), paper["train"]["joint_positions"][rows])
+    # more: the paper-sized build's 100, then 10 new ones in scenes of their own
+    assert np.array_equal(np.stack(more["train"]["joint_positions"][:100]), paper["train"]["joint_positions"])
+    new_scenes = set(more["train"]["scene_id"][100:])
+    assert len(new_scenes) == 10 and not new_scenes & (set(paper["train"]["scene_id"]) | set(paper["test"]["scene_id"]))
+    assert sorted(more["train"]["label"][100:]) == list(range(10))
+    with pytest.raises(ValueError, match="positive integer"):
+        simulate("dabbing", 0, demos_per_label=0)

@@ -153,3 +153,12 @@ def test_card_metadata_and_prose(built):
     )
     assert "simulator ground truth, NOT for training" in prose and "@inproceedings{hristov2021learning" in prose
     assert "`short` (6)" in prose and "| c4 |" in prose
+
+
+def test_demos_per_label_must_be_a_positive_integer_and_needs_the_default_simulator(tmp_path):
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(DatasetError, match="positive integer"):
+            build_dataset(tmp_path / "d", demos_per_label=bad, progress=False)
+    with pytest.raises(DatasetError, match="default simulator"):
+        build_dataset(tmp_path / "d", demos_per_label=2, simulate_fn=lambda task, seed, on_progress=None: {}, progress=False)
+    assert not (tmp_path / "d").exists()

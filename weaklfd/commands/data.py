@@ -35,6 +35,17 @@ def seed_type(text: str) -> int:
     return value
 
 
+def positive_int(text: str) -> int:
+    """argparse type of a count: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
 def _summary(path: Path, seconds: float, verb: str) -> None:
     """Print rows per split per config (read back from the card) and the time taken."""
     from datamodules.validate import CARD_FILE, read_card_metadata
@@ -58,7 +69,7 @@ def build(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     path = build_dataset(args.out, seed=args.seed, tasks=tuple(args.task or TASKS), overwrite=args.overwrite,
-                         variability=args.variability)
+                         variability=args.variability, demos_per_label=args.demos_per_label)
     _summary(path, time.perf_counter() - start, "built")
     return 0
 
@@ -128,6 +139,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing folder once the new one is complete")
     p.add_argument("--variability", choices=VARIABILITIES, default=VARIABILITIES[0],
                    help="simulated demonstrators: realistic (human-like, default) or clean (tidy, for tests)")
+    p.add_argument("--demos-per-label", type=positive_int, default=None, metavar="N",
+                   help="train demonstrations per label, each in its own scene (default: the paper's, 10 dabbing, "
+                        "20 pouring); the test split is the same for every N")
     p.set_defaults(run=build)
 
     p = actions.add_parser("import", help="package real recordings (layout: datamodules/RAW_LAYOUT.md)")

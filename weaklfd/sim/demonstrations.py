@@ -244,11 +244,17 @@ def simulate(
     on_progress: Callable[[int], None] | None = None,
     noise: SimulatorNoise = SimulatorNoise(),
     variability: str = "realistic",
+    demos_per_label: int | None = None,
 ) -> dict[str, dict[str, list]]:
     """Simulate the train and test splits of one task.
 
     Train: ``demos_per_label`` demonstrations per label, each in its own scene. Test: ``test_scenes``
     held-out scenes, one demonstration per label in each.
+
+    The test split never depends on ``demos_per_label``: fewer train demonstrations than the
+    paper's are the first ones of each label of the paper-sized build, and more are drawn from a
+    separate random stream and come after the test rows (new scene ids), so the paper-sized build
+    is unchanged, byte for byte, and every size is judged on the same held-out scenes.
 
     Args:
         task: ``dabbing`` or ``pouring``.
@@ -256,37 +262,57 @@ def simulate(
         on_progress: called with the number of demonstrations finished since its last call.
         noise: sensor noise.
         variability: ``realistic`` (human-like demonstrators, the default) or ``clean``.
+        demos_per_label: train demonstrations per label; None: the paper's (the schema's).
     """
     check_variability(variability)
+    if demos_per_label is not None and (isinstance(demos_per_label, bool) or int(demos_per_label) != demos_per_label or demos_per_label < 1):
+        raise ValueError(f"demos_per_label must be a positive integer, got {demos_per_label!r}")
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # thousands of tiny kinematics ops: extra threads only contend (20x slower on a busy box)
     try:
-        return _simulate(task_schema(task), seed, on_progress, noise, variability)
+        return _simulate(task_schema(task), seed, on_progress, noise, variability, demos_per_label)
     finally:
         torch.set_num_threads(threads)
 
 
-def _simulate(schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str) -> dict[str, dict[str, list]]:
+def _simulate(
+    schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None
+) -> dict[str, dict[str, list]]:
     task = schema.task
     arm, camera = PR2Arm(), default_camera()
+    per_label = schema.demos_per_label if demos_per_label is None else int(demos_per_label)
+    # the paper-sized plan and its random streams, as always; then a subset of it, or extra demonstrations
     plan = [("train", i, label) for i, label in enumerate(l for l in schema.labels for _ in range(schema.demos_per_label))]
     test_scene_ids = range(schema.num_train, schema.num_train + schema.test_scenes)
     plan += [("test", s, label) for s in test_scene_ids for label in schema.labels]
     rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(plan) + len(test_scene_ids))]
     test_scenes = {s: _sample_scene(task, rngs[len(plan) + k], camera, arm) for k, s in enumerate(test_scene_ids)}
+    items = [(k, split, scene_id, label, rngs[k]) for k, (split, scene_id, label) in enumerate(plan)
+             if split == "test" or scene_id % schema.demos_per_label < per_label]
+    extra = max(0, per_label - schema.demos_per_label)
+    if extra:
+        first_scene = schema.num_train + schema.test_scenes
+        extra_plan = [label for label in schema.labels for _ in range(extra)]
+        extra_rngs = np.random.SeedSequence([seed, 1]).spawn(len(extra_plan))
+        items += [(len(plan) + n, "train", first_scene + n, label, np.random.default_rng(r))
+                  for n, (label, r) in enumerate(zip(extra_plan, extra_rngs))]
 
-    demos = []
-    for (split, scene_id, label), rng in zip(plan, rngs):
+    demos, demo_rngs, demo_ids = [], [], []
+    for demo_id, split, scene_id, label, rng in items:
         scene = test_scenes[scene_id] if split == "test" else _sample_scene(task, rng, camera, arm)
         factors, truth, path, roll, force, payload = _plan(schema, scene, label, rng, variability)
         ik_seed = IK_SEEDS["dabbing" if task == "dabbing" else "pouring/" + truth["side"]]
         demos.append(_Demo(split, scene_id, scene, label, factors, truth, path, roll, force, payload, ik_seed))
+        demo_rngs.append(rng)
+        demo_ids.append(demo_id)
 
     columns: dict[str, dict[str, list]] = {"train": {}, "test": {}}
-    for start in range(0, len(demos), IK_BATCH):
-        chunk = demos[start : start + IK_BATCH]
-        for demo_id, demo, (positions, efforts) in zip(range(start, start + IK_BATCH), chunk, _solve(chunk, arm)):
-            rng = rngs[demo_id]  # the demo's own stream, after planning
+    base = len(demos) - extra * len(schema.labels)  # the extra demonstrations are solved in batches of their own
+    starts = [*range(0, base, IK_BATCH), *range(base, len(demos), IK_BATCH)]
+    for start in starts:
+        chunk = demos[start : min(start + IK_BATCH, base if start < base else len(demos))]
+        for k, demo, (positions, efforts) in zip(range(start, start + IK_BATCH), chunk, _solve(chunk, arm)):
+            demo_id, rng = demo_ids[k], demo_rngs[k]  # the demo's own stream, after planning
             positions = positions + rng.normal(0.0, noise.position_std, size=positions.shape)
             efforts = efforts + rng.normal(0.0, noise.effort_std, size=efforts.shape)
             # the first frame: the scene's look (same for every demo of a test scene) with this demo's arm

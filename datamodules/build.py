@@ -243,8 +243,13 @@ def build_dataset(
 
     if variability not in VARIABILITIES:
         raise DatasetError(f"unknown variability {variability!r}; choices are: {', '.join(VARIABILITIES)}")
-    if demos_per_label is not None and (isinstance(demos_per_label, bool) or not isinstance(demos_per_label, int) or demos_per_label < 1):
-        raise DatasetError(f"demos per label must be a positive integer, got {demos_per_label!r}")
+    if demos_per_label is not None:
+        from weaklfd.sim.demonstrations import check_demos_per_label
+
+        try:
+            check_demos_per_label(demos_per_label)
+        except ValueError as err:
+            raise DatasetError(str(err)) from None
     check_target(out, overwrite)  # fail before minutes of simulation
     if simulate_fn is None:
         simulate_fn = _default_simulate()

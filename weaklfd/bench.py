@@ -57,6 +57,21 @@ def _plain_steps(module, loader, steps: int, warmup: int) -> float:
     return (time.perf_counter() - start) / steps, (time.process_time() - cpu_start) / steps
 
 
+def _module_and_loader(data: str, task: str, batches: int = 0, **model):
+    """A freshly initialised model (seed 0; ``model``: its arguments, default the paper's VAE-weak)
+    and the fitted DataModule; ValueError if the train loader has fewer than ``batches`` batches."""
+    from datamodules import WeakLabelDataModule
+    from weaklfd.module import WeakLabelModule
+
+    dm = WeakLabelDataModule(path=data, task=task)
+    dm.prepare_data()
+    dm.setup("fit")
+    if len(dm.train_dataloader()) < batches:
+        raise ValueError(f"the train loader has {len(dm.train_dataloader())} batches; ask for fewer steps")
+    torch.manual_seed(0)
+    return WeakLabelModule(task=task, group_sizes=dm.group_sizes, group_axes=dm.group_axes, **model), dm
+
+
 def bench_train(data: str = "weak-label-lfd", task: str = "dabbing", steps: int = 60, warmup: int = 10, repeats: int = 5) -> dict:
     """Median seconds per training step: Lightning fit and the plain loop, and their ratio.
 
@@ -64,16 +79,7 @@ def bench_train(data: str = "weak-label-lfd", task: str = "dabbing", steps: int 
     augmented samples) and the same Adam optimiser; the two are interleaved repeat by repeat so
     that load on the machine hits both alike.
     """
-    from datamodules import WeakLabelDataModule
-    from weaklfd.module import WeakLabelModule
-
-    dm = WeakLabelDataModule(path=data, task=task)
-    dm.prepare_data()
-    dm.setup("fit")
-    if len(dm.train_dataloader()) < warmup + steps:
-        raise ValueError(f"the train loader has {len(dm.train_dataloader())} batches; ask for fewer steps")
-    torch.manual_seed(0)
-    base = WeakLabelModule(task=task, group_sizes=dm.group_sizes, group_axes=dm.group_axes)
+    base, dm = _module_and_loader(data, task, warmup + steps)
     times = {"lightning": [], "plain": []}
     cpu = {"lightning": [], "plain": []}
     for _ in range(repeats):
@@ -140,21 +146,12 @@ def bench_speedups(
     CPU time of the process (``time.process_time``), which other jobs on a shared machine inflate
     less than wall time; wall time is reported too.
     """
-    from datamodules import WeakLabelDataModule
-    from weaklfd.module import WeakLabelModule
-
-    dm = WeakLabelDataModule(path=data, task=task)
-    dm.prepare_data()
-    dm.setup("fit")
-    if len(dm.train_dataloader()) < warmup + steps:
-        raise ValueError(f"the train loader has {len(dm.train_dataloader())} batches; ask for fewer steps")
     kwargs = {}
     if recipe is not None:  # its model: section (the regulariser as its class_path dict, which the module takes)
         import yaml
 
         kwargs = dict((yaml.safe_load(Path(recipe).read_text(encoding="utf-8")) or {}).get("model") or {})
-    torch.manual_seed(0)
-    base = WeakLabelModule(task=task, group_sizes=dm.group_sizes, group_axes=dm.group_axes, **kwargs)
+    base, dm = _module_and_loader(data, task, warmup + steps, **kwargs)
     cpu, wall, losses = {"reference": [], "project": []}, {"reference": [], "project": []}, {}
     for _ in range(repeats):
         for name in ("reference", "project"):
@@ -184,17 +181,6 @@ def bench_build(repeats: int = 3, seed: int = 0) -> dict:
             build_dataset(Path(tmp) / "weak-label-lfd", seed=seed, progress=False)
             runs.append(time.perf_counter() - start)
     return {"median_s": statistics.median(runs), "runs": runs, "repeats": repeats}
-
-
-def _module_and_loader(data: str, task: str):
-    from datamodules import WeakLabelDataModule
-    from weaklfd.module import WeakLabelModule
-
-    dm = WeakLabelDataModule(path=data, task=task)
-    dm.prepare_data()
-    dm.setup("fit")
-    torch.manual_seed(0)
-    return WeakLabelModule(task=task, group_sizes=dm.group_sizes, group_axes=dm.group_axes), dm
 
 
 def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", steps: int = 40, warmup: int = 5, top: int = 12) -> dict:

@@ -265,8 +265,8 @@ def simulate(
         demos_per_label: train demonstrations per label; None: the paper's (the schema's).
     """
     check_variability(variability)
-    if demos_per_label is not None and (isinstance(demos_per_label, bool) or int(demos_per_label) != demos_per_label or demos_per_label < 1):
-        raise ValueError(f"demos_per_label must be a positive integer, got {demos_per_label!r}")
+    if demos_per_label is not None:
+        check_demos_per_label(demos_per_label)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # thousands of tiny kinematics ops: extra threads only contend (20x slower on a busy box)
     try:
@@ -275,12 +275,18 @@ def simulate(
         torch.set_num_threads(threads)
 
 
+def check_demos_per_label(n) -> None:
+    """ValueError unless ``n`` is a positive int (not a bool, not a float)."""
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"demos per label must be a positive integer, got {n!r}")
+
+
 def _simulate(
     schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None
 ) -> dict[str, dict[str, list]]:
     task = schema.task
     arm, camera = PR2Arm(), default_camera()
-    per_label = schema.demos_per_label if demos_per_label is None else int(demos_per_label)
+    per_label = schema.demos_per_label if demos_per_label is None else demos_per_label
     # the paper-sized plan and its random streams, as always; then a subset of it, or extra demonstrations
     plan = [("train", i, label) for i, label in enumerate(l for l in schema.labels for _ in range(schema.demos_per_label))]
     test_scene_ids = range(schema.num_train, schema.num_train + schema.test_scenes)
@@ -297,22 +303,20 @@ def _simulate(
         items += [(len(plan) + n, "train", first_scene + n, label, np.random.default_rng(r))
                   for n, (label, r) in enumerate(zip(extra_plan, extra_rngs))]
 
-    demos, demo_rngs, demo_ids = [], [], []
-    for demo_id, split, scene_id, label, rng in items:
+    demos = []
+    for _, split, scene_id, label, rng in items:
         scene = test_scenes[scene_id] if split == "test" else _sample_scene(task, rng, camera, arm)
         factors, truth, path, roll, force, payload = _plan(schema, scene, label, rng, variability)
         ik_seed = IK_SEEDS["dabbing" if task == "dabbing" else "pouring/" + truth["side"]]
         demos.append(_Demo(split, scene_id, scene, label, factors, truth, path, roll, force, payload, ik_seed))
-        demo_rngs.append(rng)
-        demo_ids.append(demo_id)
 
     columns: dict[str, dict[str, list]] = {"train": {}, "test": {}}
-    base = len(demos) - extra * len(schema.labels)  # the extra demonstrations are solved in batches of their own
-    starts = [*range(0, base, IK_BATCH), *range(base, len(demos), IK_BATCH)]
-    for start in starts:
-        chunk = demos[start : min(start + IK_BATCH, base if start < base else len(demos))]
-        for k, demo, (positions, efforts) in zip(range(start, start + IK_BATCH), chunk, _solve(chunk, arm)):
-            demo_id, rng = demo_ids[k], demo_rngs[k]  # the demo's own stream, after planning
+    # the extra demonstrations are solved in batches of their own, so the paper-sized batches are unchanged
+    base = len(demos) - extra * len(schema.labels)
+    chunks = [range(start, min(start + IK_BATCH, hi)) for lo, hi in ((0, base), (base, len(demos))) for start in range(lo, hi, IK_BATCH)]
+    for chunk in chunks:
+        for n, (positions, efforts) in zip(chunk, _solve([demos[n] for n in chunk], arm)):
+            demo, (demo_id, *_, rng) = demos[n], items[n]  # the demo's own stream, after planning
             positions = positions + rng.normal(0.0, noise.position_std, size=positions.shape)
             efforts = efforts + rng.normal(0.0, noise.effort_std, size=efforts.shape)
             # the first frame: the scene's look (same for every demo of a test scene) with this demo's arm

@@ -40,10 +40,8 @@ from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroids
 from weaklfd.provenance import sha256_file, variant_name
 from weaklfd.robot.fast_fk import SerialArmKinematics
-from weaklfd.schema import N_JOINTS, SIM_PREFIX, TaskSchema
+from weaklfd.schema import COMPOSED_GROUPS, N_JOINTS, SIM_PREFIX, TaskSchema
 
-# the groups composed in the compositional experiment (paper: the three effort groups of dabbing)
-COMPOSED_GROUPS: dict[str, tuple[str, ...]] = {"dabbing": ("force", "duration", "speed"), "pouring": ("cup", "side", "amount")}
 SPATIAL = "spatial"
 POSTERIOR_SAMPLES = 64  # draws of q(c | x, i) averaged into the posterior-mean code of a demonstration
 METRICS_FILE = "metrics.json"

@@ -52,29 +52,37 @@ MARGIN = 0.04
 
 def _agreement(dataset_dir, task) -> dict[str, float]:
     """Share of rows (train and test) whose heuristic class equals the simulator's true label, per group."""
-    from weaklfd.metrics.heuristics import heuristic_geometry
-    from weaklfd.robot.metadata import load_metadata
+    from weaklfd.metrics.demonstrators import demonstrator_agreement
 
-    schema = task_schema(task)
-    stats = json.loads((dataset_dir / task / "stats.json").read_text())["joint_efforts"]
-    geometry = heuristic_geometry(load_metadata(dataset_dir, task))  # the camera and arm the data were made with
-    labeler = HeuristicLabeler(task, torch.tensor(stats["min"]), torch.tensor(stats["max"]), **geometry)
-    hits = {g.name: 0 for g in schema.groups}
-    total = 0
-    for split in ("train", "test"):
-        ds = _load(dataset_dir, task, split)
-        pred = labeler(
-            torch.from_numpy(ds["joint_positions"]).double(),
-            torch.from_numpy(ds["joint_efforts"]),
-            torch.from_numpy(ds["object_px"]),
-        )
-        for j, group in enumerate(schema.groups):
-            truth = torch.from_numpy(ds["sim_label_" + group.name])
-            hits[group.name] += int((pred[:, j] == truth).sum())
-            for k, label in enumerate(group.labels):
-                assert (truth == k).any(), f"no {label} demonstration in {task} {split}"
-        total += len(pred)
-    return {name: n / total for name, n in hits.items()}
+    out = demonstrator_agreement(dataset_dir, task)
+    for label, v in out["labels"].items():
+        assert v["rows"] > 0, f"no {label} demonstration in {task}"
+    return {name: v["share"] for name, v in out["groups"].items()}
+
+
+def test_data_agreement_reports_labels_and_compositions_of_the_realistic_build(dataset_dir, tmp_path, capsys):
+    from weaklfd.cli import main
+
+    out = tmp_path / "agreement.json"
+    assert main(["data", "agreement", str(dataset_dir), "--task", "dabbing", "--json", str(out)]) == 0
+    got = json.loads(out.read_text())
+    assert got["rows"] == 150 and "composition hard long fast" in capsys.readouterr().out
+    schema = task_schema("dabbing")
+    for j, group in enumerate(schema.groups):  # a group's share is its labels' shares weighted by their rows
+        labels = [got["labels"][w] for w in group.labels]
+        assert sum(v["rows"] for v in labels) == 150
+        assert got["groups"][group.name]["share"] == pytest.approx(sum(v["share"] * v["rows"] for v in labels) / 150)
+    compositions = got["compositions"]
+    assert len(compositions) == 8 and sum(v["rows"] for v in compositions.values()) == 150
+    assert got["labels"]["hard"]["share"] < 0.95  # the realistic demonstrators press "hard" below the threshold now and then
+    assert min(v["share"] for v in compositions.values()) < got["labels"]["hard"]["share"]
+
+
+def test_data_agreement_refuses_a_missing_folder(tmp_path, capsys):
+    from weaklfd.cli import main
+
+    assert main(["data", "agreement", str(tmp_path / "nothing")]) == 2
+    assert "no such dataset folder" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")

@@ -145,3 +145,15 @@ def test_import_through_the_cli(raw, tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "demo_a" in err[0] and "unknown dabbing label 'medium'" in err[0]
     validate_dataset_dir(out)  # the previous folder is untouched
+
+
+def test_agreement_of_imported_recordings_judges_only_their_weak_labels(raw, tmp_path, monkeypatch):
+    from weaklfd.metrics.demonstrators import demonstrator_agreement
+
+    monkeypatch.setattr(datasets.config, "HF_DATASETS_CACHE", str(tmp_path / "cache"))
+    out = demonstrator_agreement(import_recordings(raw, "dabbing", tmp_path / "real-lfd"), "dabbing")
+    assert out["rows"] == 3
+    assert {g: v["rows"] for g, v in out["groups"].items()} == {"lateral": 2, "depth": 0, "force": 1, "duration": 0, "speed": 0}
+    assert out["groups"]["depth"]["share"] is None
+    assert (out["labels"]["soft"]["rows"], out["labels"]["left"]["rows"], out["labels"]["right"]["rows"]) == (1, 1, 1)
+    assert all(v == {"share": None, "rows": 0} for v in out["compositions"].values())  # no recording knows all three

@@ -6,6 +6,7 @@ Examples::
     weaklfd data import raw/ --task dabbing --out my-lfd        # real recordings (RAW_LAYOUT.md)
     weaklfd data push weak-label-lfd --repo-id me/weak-label-lfd
     weaklfd data show weak-label-lfd --task dabbing --index 0 --out demo.png
+    weaklfd data agreement weak-label-lfd --task dabbing           # heuristics vs the demonstrators' intent
 """
 
 from __future__ import annotations
@@ -126,9 +127,33 @@ def show(args: argparse.Namespace) -> int:
     return 0
 
 
+def agreement(args: argparse.Namespace) -> int:
+    """``data agreement``: the heuristics' agreement with the demonstrators' intent, per group, label and composition."""
+    import datasets
+
+    from datamodules.validate import validate_dataset_dir
+    from weaklfd.evaluation import write_json
+    from weaklfd.metrics.demonstrators import demonstrator_agreement
+
+    validate_dataset_dir(args.dir, args.task)
+    datasets.disable_progress_bars()
+    out = demonstrator_agreement(args.dir, args.task, splits=tuple(args.split or ("train", "test")))
+    table = Table(title=f"{args.task}: heuristic class = demonstrator's intent ({out['rows']} demonstrations)")
+    for column in ("", "share", "demonstrations"):
+        table.add_column(column, justify="left" if not column else "right")
+    for part in ("groups", "labels", "compositions"):
+        for name, v in out[part].items():
+            table.add_row(f"{part[:-1]} {name}", "-" if v["share"] is None else f"{v['share']:.3f}", str(v["rows"]))
+    Console().print(table)
+    if args.json is not None:
+        write_json(args.json, {"data": str(args.dir), "task": args.task, **out})
+        Console().print(f"wrote {args.json}")
+    return 0
+
+
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     """Register ``data`` and its actions on the top-level sub-parsers."""
-    parser = verbs.add_parser("data", help="build, import, push and show the weak-label-lfd datasets")
+    parser = verbs.add_parser("data", help="build, import, push, show and check the weak-label-lfd datasets")
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     tasks = sorted(TASKS)
 
@@ -166,3 +191,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("demo.png"))
     p.add_argument("--scene-out", type=Path, default=None, help="also write the bare scene image (PNG)")
     p.set_defaults(run=show)
+
+    p = actions.add_parser("agreement", help="how often the heuristics agree with the simulated demonstrators' intent")
+    p.add_argument("dir", type=Path, metavar="DIR")
+    p.add_argument("--task", default="dabbing", choices=tasks)
+    p.add_argument("--split", action="append", choices=("train", "test"), help="split to pool (repeatable; default both)")
+    p.add_argument("--json", type=Path, default=None, help="also write the shares to this JSON file")
+    p.set_defaults(run=agreement)

@@ -56,6 +56,17 @@ def test_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
     assert fit(recipe, dataset_dir, tmp_path, "--trainer.fast_dev_run", "true") == 0
 
 
+# the experiments' recipes committed with their results (results/<study>/recipes): cited by the READMEs, so they must run
+EXPERIMENTS = sorted((RECIPES.parent / "results").glob("**/recipes/**/*.yaml"))
+
+
+@pytest.mark.parametrize("recipe", EXPERIMENTS, ids=[str(p.relative_to(RECIPES.parent / "results")) for p in EXPERIMENTS])
+def test_experiment_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
+    cfg = yaml.safe_load(recipe.read_text())
+    assert (recipe.parent / cfg["trainer"]).resolve() == SHARED.resolve(), recipe
+    assert fit(recipe, dataset_dir, tmp_path, "--trainer.fast_dev_run", "true") == 0
+
+
 PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")

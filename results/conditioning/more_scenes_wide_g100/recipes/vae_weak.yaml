@@ -1,0 +1,28 @@
+# Experiment (2026-12-17): ../more_scenes_wide (paper loss + scene parts + the 64-wide decoder with time
+# features, 50 training demonstrations per label, copies 2) with gamma 100, on seed 1: the seed whose
+# lateral head stayed at chance under gamma 10 in ../more_scenes.
+#   weaklfd reproduce --task dabbing --out results/conditioning/more_scenes_wide_g100 \
+#     --recipes results/conditioning/more_scenes_wide_g100/recipes --variants vae_weak --seeds 1 --num 200 \
+#     --data /work/data-n50 --jobs 1 --threads 1
+seed_everything: 1
+run_name: more_scenes_wide_g100-vae_weak
+trainer: ../../../../recipes/shared/trainer.yaml
+model:
+  regularizer:
+    class_path: weaklfd.nn.GaussianKL
+  latent_dim: 8
+  alpha: 1.0
+  beta: 0.1
+  gamma: 100.0  # paper 10: under it seed 1 of ../more_scenes never put lateral on c0 (train/acc left 0.58, right 0.59)
+  image_encoder: keypoints
+  scene_weight: 100.0
+  position_adversary: 300.0
+  decoder_width: 64  # paper 20: the 20-wide decoder reconstructs the training demos intended hard as hard only 0.68 of the time (they are 0.86)
+  time_features: 6
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: dabbing
+  batch_size: 8
+  copies: 2

@@ -14,12 +14,11 @@ SIMULATED data.
 
 from __future__ import annotations
 
-import argparse
-
 import torch
 
 from weaklfd.checkpoint import load_module
-from weaklfd.evaluation import COMPOSED_GROUPS, held_out_scenes, load_demos, make_labeler
+from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler
+from weaklfd.schema import COMPOSED_GROUPS
 
 
 def judged(module, labeler, trajectories: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
@@ -54,15 +53,7 @@ def diagnose(ckpt: str, data: str) -> None:
                   f"{float(typical.float().mean()):14.3f} {float(gen.float().mean()):10.3f}")
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("ckpt", nargs="+")
-    p.add_argument("--data", default="weak-label-lfd")
-    args = p.parse_args()
-    torch.set_num_threads(1)
-    for ckpt in args.ckpt:
-        diagnose(ckpt, args.data)
-
-
 if __name__ == "__main__":
-    main()
+    from checkpoints_cli import run  # beside this script
+
+    run(diagnose, __doc__)

@@ -13,8 +13,6 @@ SIMULATED data. Output of the committed run: lateral.txt beside this file.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 import torch
 
@@ -68,15 +66,7 @@ def diagnose(ckpt: str, data: str) -> None:
               f"label Gaussian mean {float(m.gauss_means[lateral, l, axis]):+.2f}, std {float(m.gauss_covariances[lateral, l, axis, axis].sqrt()):.2f}")
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("ckpt", nargs="+")
-    p.add_argument("--data", default="weak-label-lfd")
-    args = p.parse_args()
-    torch.set_num_threads(1)
-    for ckpt in args.ckpt:
-        diagnose(ckpt, args.data)
-
-
 if __name__ == "__main__":
-    main()
+    from checkpoints_cli import run  # beside this script
+
+    run(diagnose, __doc__)

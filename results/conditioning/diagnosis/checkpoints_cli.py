@@ -1,0 +1,19 @@
+"""The command line the diagnosis scripts share: ``script.py CKPT [CKPT ...] [--data DIR]``, one torch thread."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+
+import torch
+
+
+def run(diagnose: Callable[[str, str], None], doc: str) -> None:
+    """Parse ``CKPT ... --data DIR`` and call ``diagnose(ckpt, data)`` for each checkpoint."""
+    p = argparse.ArgumentParser(description=doc.splitlines()[0])
+    p.add_argument("ckpt", nargs="+")
+    p.add_argument("--data", default="weak-label-lfd")
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    for ckpt in args.ckpt:
+        diagnose(ckpt, args.data)

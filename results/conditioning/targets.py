@@ -1,11 +1,13 @@
 """Issue 8's targets, study by study: mean (std) over seeds of every targeted figure, and whether it is met.
 
 Reads ``<study>/eval/<variant>/seed_*/metrics.json`` (written by ``weaklfd reproduce``) and prints a
-markdown table, one column per study, the first study's column marked met or not. Values: each
+markdown table, one column per study, the first study's column marked met or not; with
+``--demonstrators DIR`` a last column gives the heuristics' agreement with the demonstrators of that
+dataset folder (``weaklfd data agreement``) for the single labels and compositions. Values: each
 seed's accuracy averaged over the held-out scenes, then mean (population std) over the seeds.
 
     python results/conditioning/targets.py results/conditioning/more_scenes results/conditioning/more_scenes_clean \
-        [--variant vae_weak] [--sampler product]
+        [--variant vae_weak] [--sampler product] [--demonstrators /work/data-n50]
 
 SIMULATED data.
 """
@@ -51,16 +53,33 @@ def main() -> None:
     p.add_argument("studies", nargs="+", type=Path)
     p.add_argument("--variant", default="vae_weak")
     p.add_argument("--sampler", default="product")
+    p.add_argument("--demonstrators", type=Path, default=None, help="dataset folder whose demonstrators to add")
     args = p.parse_args()
     columns = [study(s, args.variant, args.sampler) for s in args.studies]
-    fmt = lambda m, s, name: f"{m:.4f} ({s:.4f})" if "MSE" in name else f"{m:.2f} ({s:.2f})"
+    if args.demonstrators is not None:
+        from weaklfd.metrics.demonstrators import demonstrator_agreement
+
+        agree = demonstrator_agreement(args.demonstrators, "dabbing")
+        shares = {f"single `{k}`": v["share"] for k, v in agree["labels"].items()}
+        shares |= {f"composition `{k}` ({args.sampler})": v["share"] for k, v in agree["compositions"].items()}
+        # not a study: its cells are the shares (no std), blank where the demonstrators have no counterpart
+        columns.append((agree["rows"], {name: (shares.get(name, float("nan")), None, None) for name in columns[0][1]}))
+        args.studies.append(Path(f"demonstrators of {args.demonstrators.name}"))
+    def fmt(m: float, s: float | None, name: str) -> str:
+        if m != m:  # nan: no value
+            return ""
+        digits = 4 if "MSE" in name else 2
+        return f"{m:.{digits}f}" if s is None else f"{m:.{digits}f} ({s:.{digits}f})"
+
     heads = [f"{s.name} ({n} seeds)" for s, (n, _) in zip(args.studies, columns)]
-    print(f"| quantity | target | {heads[0]} | met? | " + " | ".join(heads[1:]) + " |")
-    print("|---|---|---|---|" + "---|" * (len(columns) - 1))
+    if args.demonstrators is not None:
+        heads[-1] = f"{args.studies[-1].name} ({columns[-1][0]} demos)"
+    print("| " + " | ".join(["quantity", "target", heads[0], "met?", *heads[1:]]) + " |")
+    print("|---" * (len(columns) + 3) + "|")
     for name, (m, s, target) in columns[0][1].items():
         cells = [fmt(*c[1][name][:2], name) for c in columns]
         met = "" if target is None else ("yes" if m >= target else "no")
-        print(f"| {name} | {'' if target is None else f'>= {target}'} | {cells[0]} | {met} | " + " | ".join(cells[1:]) + " |")
+        print("| " + " | ".join([name, "" if target is None else f">= {target}", cells[0], met, *cells[1:]]) + " |")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,10 @@
 # Experiment (2026-12-17): ../more_scenes_wide (paper loss + scene parts + the 64-wide decoder with time
-# features, 50 training demonstrations per label, copies 2) with gamma 100, on seed 1: the seed whose
-# lateral head stayed at chance under gamma 10 in ../more_scenes.
+# features, 50 training demonstrations per label, copies 2) with gamma 100; seed 1 first (the seed whose
+# lateral head stayed at chance under gamma 10 in ../more_scenes), then seeds 0 and 2.
 #   weaklfd reproduce --task dabbing --out results/conditioning/more_scenes_wide_g100 \
-#     --recipes results/conditioning/more_scenes_wide_g100/recipes --variants vae_weak --seeds 1 --num 200 \
+#     --recipes results/conditioning/more_scenes_wide_g100/recipes --variants vae_weak --seeds 0 1 2 --num 200 \
 #     --data /work/data-n50 --jobs 1 --threads 1
-seed_everything: 1
+seed_everything: 0
 run_name: more_scenes_wide_g100-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml
 model:

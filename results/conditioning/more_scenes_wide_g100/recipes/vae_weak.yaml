@@ -17,7 +17,7 @@ model:
   image_encoder: keypoints
   scene_weight: 100.0
   position_adversary: 300.0
-  decoder_width: 64  # paper 20: the 20-wide decoder reconstructs the training demos intended hard as hard only 0.68 of the time (they are 0.86)
+  decoder_width: 64  # paper 20 (it lost `hard` in its reconstructions; the wider one did not cure that, see diagnosis/effort_groups.txt)
   time_features: 6
   lr: 0.001
   betas: [0.9, 0.999]

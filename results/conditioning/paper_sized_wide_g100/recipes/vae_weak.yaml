@@ -1,0 +1,28 @@
+# Experiment (2026-12-17): the recipe of ../../more_scenes_wide_g100 (paper loss with gamma 100, the scene
+# parts, the 64-wide decoder with time features) on the default, paper-sized build (10 training
+# demonstrations per label, copies 10): how much of its gain is the recipe, how much the 5x scenes?
+#   weaklfd reproduce --task dabbing --out results/conditioning/paper_sized_wide_g100 \
+#     --recipes results/conditioning/paper_sized_wide_g100/recipes --variants vae_weak --seeds 0 --num 200 \
+#     --data weak-label-lfd --jobs 1 --threads 1
+seed_everything: 0
+run_name: paper_sized_wide_g100-vae_weak
+trainer: ../../../../recipes/shared/trainer.yaml
+model:
+  regularizer:
+    class_path: weaklfd.nn.GaussianKL
+  latent_dim: 8
+  alpha: 1.0
+  beta: 0.1
+  gamma: 100.0  # paper 10: under it seed 1 of ../more_scenes never put lateral on c0 (train/acc left 0.58, right 0.59)
+  image_encoder: keypoints
+  scene_weight: 100.0
+  position_adversary: 300.0
+  decoder_width: 64  # paper 20 (it lost `hard` in its reconstructions; the wider one did not cure that, see diagnosis/effort_groups.txt)
+  time_features: 6
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: dabbing
+  batch_size: 8
+  copies: 10

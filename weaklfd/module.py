@@ -15,7 +15,11 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
   objects' segmented pixel positions (the scene's landmark, as the heuristics find it);
 - ``position_adversary * A``: A, minus the error of an adversary predicting those positions from c
   (capped at chance), so c cannot carry what the image shows; the adversary learns its own error;
-- GS-weak: the categoricals' logits get the weak labels' cross-entropy too (``label_logits``).
+- GS-weak: the categoricals' logits get the weak labels' cross-entropy too (``label_logits``);
+- ``peak_weight * P``: P, the squared error of every channel's maximum and minimum over time
+  (:func:`extremes_loss`). The summed MSE weighs a press's peak as one step of 240, so
+  reconstructions flatten it, and the force label is its height (``diagnosis/effort_groups.txt``
+  in ``results/conditioning``: hard demos reconstructed hard 0.63-0.77 against 0.86).
 """
 
 from __future__ import annotations
@@ -45,6 +49,13 @@ def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor
     return err.sum() / (found.sum() / 2).clamp(min=1)
 
 
+def extremes_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Squared error of the (B, T, C) reconstructions' per-channel maximum and minimum over time,
+    summed over channels and both extremes, averaged over the batch."""
+    err = (recon.amax(dim=1) - target.amax(dim=1)).pow(2) + (recon.amin(dim=1) - target.amin(dim=1)).pow(2)
+    return err.sum(-1).mean()
+
+
 class WeakLabelModule(L.LightningModule):
     """Image-conditioned trajectory and label model (CVAE) with weakly supervised latent axes.
 
@@ -71,6 +82,8 @@ class WeakLabelModule(L.LightningModule):
             from c (as in domain-adversarial training, Ganin & Lempitsky 2015): the encoder is
             trained to defeat it, so c cannot carry what the image shows and the decoder must read
             the scene from i. 0 (the paper) adds no adversary.
+        peak_weight: weight of the squared error of each channel's extremes over time
+            (:func:`extremes_loss`); 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -101,6 +114,7 @@ class WeakLabelModule(L.LightningModule):
         decoder_width: int = 20,
         time_features: int = 0,
         position_adversary: float = 0.0,
+        peak_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -196,6 +210,10 @@ class WeakLabelModule(L.LightningModule):
             adversary, encoder_term = self._position_adversary(out["c"], batch[LANDMARKS])
             loss = loss + adversary + hp.position_adversary * encoder_term
             logs.update({f"{stage}/loss": loss, f"{stage}/position_from_c": adversary})
+        if hp.peak_weight > 0:
+            peak = extremes_loss(out["recon"], batch[TRAJECTORY])
+            loss = loss + hp.peak_weight * peak
+            logs.update({f"{stage}/loss": loss, f"{stage}/peak": peak})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:

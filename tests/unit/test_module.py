@@ -172,6 +172,24 @@ def test_the_adversary_cap_is_the_variance_of_the_objects_that_were_found():
     assert float(encoder_term) == pytest.approx(-chance)
 
 
+def test_the_extremes_loss_sees_a_flattened_peak_that_the_mse_barely_sees():
+    from weaklfd.module import extremes_loss
+
+    target = torch.zeros(2, 240, 14)
+    target[:, 118:122, 8] = 1.0  # a four-step press on one effort channel
+    flattened = target.clone()
+    flattened[:, 118:122, 8] = 0.5  # the peak halved: 4 of 3360 values off
+    assert float(extremes_loss(target, target)) == 0.0
+    assert float(extremes_loss(flattened, target)) == pytest.approx(0.25)  # one channel's max off by 0.5
+    assert float((flattened - target).pow(2).mean()) < 1e-3
+    torch.manual_seed(0)
+    module = WeakLabelModule(peak_weight=7.0)
+    loss, logs = module._losses(_batch(), "train")
+    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 10.0 * logs["train/ce"] + 7.0 * logs["train/peak"]
+    assert torch.allclose(loss, expected) and logs["train/peak"] > 0
+    assert "train/peak" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="image_encoder must be one of"):
         WeakLabelModule(image_encoder="resnet")

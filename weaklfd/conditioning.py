@@ -5,6 +5,12 @@ N(mu_jl, Sigma_jl), fitted by weighted MLE to samples of q(c|x, i) of the demons
 (paper, "Weak Labelling and User Specification"). Generation is conditioned on one label
 (Algorithm 1) or on a composition of labels from different groups (Algorithm 2). Pure tensor code:
 a LightningModule keeps a :class:`LabelGaussians` in buffers through its ``state_dict``.
+
+Every sampler takes ``spread``, the scale of its draws' deviation from their Gaussian's mean: 1 (the
+default, the paper) samples the fitted Gaussians, 0 only their means (every draw alike); between
+them it draws the more typical demonstrations of a label (the truncation trick of Brock et al.,
+2019): fewer draws fall where a label's demonstrations overlap another label's, at the cost of
+variety.
 """
 
 from __future__ import annotations
@@ -184,7 +190,7 @@ def _randn(n: int, z: int, like: Tensor, generator: torch.Generator | None) -> T
 
 
 def sample_single(
-    g: LabelGaussians, group: int, label: int, n: int, generator: torch.Generator | None = None
+    g: LabelGaussians, group: int, label: int, n: int, generator: torch.Generator | None = None, spread: float = 1.0
 ) -> Tensor:
     """Algorithm 1: (n, Z) latents with every axis drawn from N(mu_jl, Sigma_jl).
 
@@ -194,6 +200,8 @@ def sample_single(
         label: label index l within the group.
         n: number of samples.
         generator: random generator, for reproducible samples.
+        spread: scale of the draws' deviation from the mean (module docstring): 1 the fitted
+            Gaussian (the paper), 0 its mean only.
 
     Raises:
         ValueError: unknown group or label index.
@@ -202,7 +210,7 @@ def sample_single(
     mu = g.means[group, label]  # (Z,)
     tril = torch.linalg.cholesky(g.covariances[group, label])  # (Z, Z)
     # randn @ L^T rather than MultivariateNormal.sample, which takes no generator
-    return mu + _randn(n, g.latent_dim, mu, generator) @ tril.T  # (n, Z)
+    return mu + spread * _randn(n, g.latent_dim, mu, generator) @ tril.T  # (n, Z)
 
 
 def sample_composition(
@@ -211,6 +219,7 @@ def sample_composition(
     n: int,
     prior: Prior,
     generator: torch.Generator | None = None,
+    spread: float = 1.0,
 ) -> Tensor:
     """Algorithm 2: (n, Z) latents with axis c_j from label y_j's Gaussian, every other axis from the prior.
 
@@ -226,6 +235,8 @@ def sample_composition(
         prior: ``prior(n, generator) -> (n, Z)``, matching the model's regulariser:
             :func:`standard_normal_prior` (VAE, GS) or :func:`uniform_prior` (AAE).
         generator: random generator, for reproducible samples.
+        spread: scale of the specified axes' deviation from their labels' means; the prior's
+            draws are left as they are (a GS prior's one-hot categories cannot be scaled).
 
     Raises:
         ValueError: unknown group or label index, or a prior sample of the wrong shape.
@@ -239,7 +250,7 @@ def sample_composition(
     for j in sorted(spec):
         a = g.group_axes[j]
         mu, var = g.means[j, spec[j], a], g.covariances[j, spec[j], a, a]
-        c[:, a] = mu + var.sqrt() * _randn(n, 1, c, generator)[:, 0]
+        c[:, a] = mu + spread * var.sqrt() * _randn(n, 1, c, generator)[:, 0]
     return c
 
 
@@ -262,7 +273,7 @@ def aggregate_gaussian(g: LabelGaussians) -> tuple[Tensor, Tensor]:
     return mean, (second + second.T) / 2
 
 
-def _specified_axes(g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator) -> tuple[list[int], Tensor]:
+def _specified_axes(g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator, spread: float = 1.0) -> tuple[list[int], Tensor]:
     """The specified groups' axes (index order) and (n, len) draws from their labels' marginals."""
     axes, values = [], []
     for j in sorted(spec):
@@ -270,20 +281,23 @@ def _specified_axes(g: LabelGaussians, spec: dict[int, int], n: int, like: Tenso
         a = g.group_axes[j]
         mu, var = g.means[j, spec[j], a], g.covariances[j, spec[j], a, a]
         axes.append(a)
-        values.append(mu + var.sqrt() * _randn(n, 1, like, generator)[:, 0])
+        values.append(mu + spread * var.sqrt() * _randn(n, 1, like, generator)[:, 0])
     return axes, torch.stack(values, dim=1)
 
 
-def sample_conditional(g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None) -> Tensor:
+def sample_conditional(
+    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0
+) -> Tensor:
     """(n, Z): each specified axis from its label's marginal (as Algorithm 2), every other axis from
     the aggregate posterior's Gaussian conditioned on those values.
 
     Algorithm 2 draws the other axes from the prior, which the trained aggregate posterior need not
     match (issue 8 measured axis means up to 1.3 and stds 0.5-0.7 against N(0, 1)), and ignores how
-    they co-vary with the specified axes; the conditional keeps both.
+    they co-vary with the specified axes; the conditional keeps both. ``spread`` scales every
+    draw's deviation from its mean (the specified values' and the conditional's).
     """
     mean, cov = aggregate_gaussian(g)
-    axes, values = _specified_axes(g, spec, n, mean, generator)
+    axes, values = _specified_axes(g, spec, n, mean, generator, spread)
     rest = [a for a in range(g.latent_dim) if a not in axes]
     s_ss, s_rs = cov[axes][:, axes], cov[rest][:, axes]  # (S, S), (R, S)
     gain = torch.linalg.solve(s_ss, s_rs.T).T  # (R, S): S_rs S_ss^-1
@@ -292,15 +306,18 @@ def sample_conditional(g: LabelGaussians, spec: dict[int, int], n: int, generato
     tril = torch.linalg.cholesky((cond_cov + cond_cov.T) / 2 + 1e-6 * torch.eye(len(rest), dtype=cov.dtype))
     c = mean.new_empty(n, g.latent_dim)
     c[:, axes] = values
-    c[:, rest] = cond_mean + _randn(n, len(rest), mean, generator) @ tril.T
+    c[:, rest] = cond_mean + spread * _randn(n, len(rest), mean, generator) @ tril.T
     return c
 
 
-def sample_product(g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None) -> Tensor:
+def sample_product(
+    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0
+) -> Tensor:
     """(n, Z) from the product of the specified labels' full Gaussians, prod_j N(mu_jl, Sigma_jl).
 
     The product is the Gaussian whose precision is the sum of the labels' precisions: where every
     label's demonstrations agree it stays, where one label is sharp it wins. One label: Algorithm 1.
+    ``spread`` scales the draws' deviation from the product's mean.
     """
     precision, shift = 0, 0
     for j in sorted(spec):
@@ -311,7 +328,7 @@ def sample_product(g: LabelGaussians, spec: dict[int, int], n: int, generator: t
     cov = torch.linalg.inv(precision)
     mean = cov @ shift
     tril = torch.linalg.cholesky((cov + cov.T) / 2)
-    return mean + _randn(n, g.latent_dim, mean, generator) @ tril.T
+    return mean + spread * _randn(n, g.latent_dim, mean, generator) @ tril.T
 
 
 SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
@@ -319,7 +336,23 @@ DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "p
 
 
 class SamplerError(WeakLFDError, ValueError):
-    """A composition sampler that is not one of :data:`SAMPLERS`."""
+    """A composition sampler that is not one of :data:`SAMPLERS`, or a spread that is not a number >= 0."""
+
+
+def check_spread(spread, flag: str = "spread") -> float:
+    """``spread`` as a float if it is a finite number >= 0; SamplerError naming ``flag`` otherwise.
+
+    Example:
+        >>> check_spread("0.5")
+        0.5
+    """
+    try:
+        value = float(spread)
+    except (TypeError, ValueError):
+        raise SamplerError(f"{flag} must be a number >= 0, got {spread!r}") from None
+    if not value >= 0 or value == float("inf") or isinstance(spread, bool):
+        raise SamplerError(f"{flag} must be a finite number >= 0, got {spread!r}")
+    return value
 
 
 def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:

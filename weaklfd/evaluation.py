@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, SamplerError, check_spread
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
@@ -156,15 +156,20 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
 
 
 @torch.no_grad()
-def single_label_scores(module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None) -> dict:
-    """{label: {acc_mean, acc_std, acc_per_scene, mae, misclassified}} of single-label generation."""
+def single_label_scores(
+    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, spread: float = 1.0
+) -> dict:
+    """{label: {acc_mean, acc_std, acc_per_scene, mae, misclassified, variety}} of single-label
+    generation; ``variety``: the generated trajectories' std across draws, averaged over the
+    normalised values and the scenes (what a smaller ``spread`` gives up)."""
     schema = module.schema
     out = {}
     for j, group in enumerate(schema.groups):
         for l, word in enumerate(group.labels):
-            accs, errors = [], []
+            accs, errors, variety = [], [], []
             for k, scene in enumerate(scenes):
-                gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, k, j, l))
+                gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, k, j, l), spread=spread)
+                variety.append(float(gen["normalized"].std(0, correction=0).mean()))
                 obj = scene.landmarks[None].expand(num, -1, -1)
                 pred = labeler(gen["positions"].double(), gen["efforts"], obj)  # (num, G)
                 hit = pred[:, j] == l
@@ -180,13 +185,15 @@ def single_label_scores(module, labeler, scenes: list[Scene], num: int, seed: in
                 "acc_mean": mean, "acc_std": std, "acc_per_scene": accs,
                 "mae": mae if group.modality == SPATIAL else None,
                 "misclassified": int(sum(len(e) for e in errors)),
+                "variety": float(np.mean(variety)),
             }
     return out
 
 
 @torch.no_grad()
 def composition_scores(
-    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER
+    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER,
+    spread: float = 1.0,
 ) -> dict:
     """{"w1 w2 w3": {acc_mean, acc_std, acc_per_scene}}: the share of trajectories generated from a
     composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it."""
@@ -197,7 +204,7 @@ def composition_scores(
         accs = []
         for k, scene in enumerate(scenes):
             spec = dict(zip(groups, combo))
-            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler)
+            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler, spread=spread)
             pred = labeler(gen["positions"].double(), gen["efforts"], scene.landmarks[None].expand(num, -1, -1))
             accs.append(float((pred[:, groups] == torch.tensor(combo)).all(dim=1).float().mean()))
             if progress:
@@ -227,7 +234,9 @@ def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.
 
 
 @torch.no_grad()
-def scene_following_scores(module, labeler, scenes: list[Scene], train: Demos, num: int, seed: int, progress: Progress | None = None) -> dict:
+def scene_following_scores(
+    module, labeler, scenes: list[Scene], train: Demos, num: int, seed: int, progress: Progress | None = None, spread: float = 1.0
+) -> dict:
     """:func:`~weaklfd.metrics.scene_following.scene_following` of every spatial label over the
     held-out scenes, and the means over them (``corr``, ``offset_error``).
 
@@ -242,7 +251,7 @@ def scene_following_scores(module, labeler, scenes: list[Scene], train: Demos, n
         target = landmark_of(schema, l)
         points = []
         for scene in scenes:
-            gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l))
+            gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l), spread=spread)
             points.append(spatial_points(labeler, gen["positions"]).mean(0).numpy())
             if progress:
                 progress(num)
@@ -333,6 +342,7 @@ def evaluate_model(
     recipe: str | None = None,
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
+    spread: float = 1.0,
 ) -> dict:
     """The whole evaluation of one checkpoint, as the ``metrics.json`` dict (NaN where undefined).
 
@@ -344,11 +354,17 @@ def evaluate_model(
         recipe: the recipe the model was trained from, recorded as given.
         progress: ``advance(n)`` called after every n generated trajectories.
         on_start: called once with the total number of trajectories, before generation starts.
+        spread: scale of every latent draw's deviation from its Gaussian's mean (1: the paper's
+            sampling; smaller draws more typical demonstrations, :mod:`weaklfd.conditioning`).
     """
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise EvaluationError(f"--num must be a positive integer, got {num}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
+    try:
+        spread = check_spread(spread, "--spread")
+    except SamplerError as err:
+        raise EvaluationError(str(err)) from None
     module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
@@ -359,9 +375,9 @@ def evaluate_model(
     scenes = held_out_scenes(test, schema)
     if on_start:
         on_start(work_units(schema, len(scenes), num))
-    single = single_label_scores(module, labeler, scenes, num, seed, progress)
-    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name) for name in SAMPLERS}
-    following = scene_following_scores(module, labeler, scenes, train, num, seed, progress)
+    single = single_label_scores(module, labeler, scenes, num, seed, progress, spread)
+    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, spread=spread) for name in SAMPLERS}
+    following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, spread)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
     scores = disentanglement_scores(codes_test.numpy(), test.true_labels, codes_train.numpy(), train.true_labels, axes, seed)
@@ -383,7 +399,8 @@ def evaluate_model(
         "scenes": len(scenes),
         "scene_ids": [s.scene_id for s in scenes],
         "seed": seed,
-        "units": {"mae": "normalised image coordinates (u / width, v / height)", "acc": "fraction of trajectories",
+        "spread": spread,
+        "units": {"mae": "normalised image coordinates (u / width, v / height)", "acc": "fraction of trajectories", "variety": "std across draws per normalised value ([-1, 1] channels)",
                   "reconstruction_mse": "per normalised value ([-1, 1] channels)", "mutual information": "nats"},
     }
 

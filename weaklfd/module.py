@@ -354,7 +354,8 @@ class WeakLabelModule(L.LightningModule):
 
     @torch.no_grad()
     def generate(
-        self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER
+        self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
+        spread: float = 1.0,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a user specification (Algorithms 1 and 2 of the paper).
 
@@ -370,6 +371,8 @@ class WeakLabelModule(L.LightningModule):
                 :data:`~weaklfd.conditioning.SAMPLERS`: ``paper`` (Algorithm 2), ``conditional``
                 (the other axes from the aggregate posterior given the specified ones), ``product``
                 (the product of the labels' Gaussians).
+            spread: scale of the latent draws' deviation from their Gaussian's mean
+                (:mod:`weaklfd.conditioning`): 1 the fitted Gaussians (the paper), 0 their means.
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
@@ -383,13 +386,13 @@ class WeakLabelModule(L.LightningModule):
         generator = torch.Generator().manual_seed(seed)
         if len(spec) == 1:
             (group, label), = spec.items()
-            c = sample_single(self.label_gaussians, group, label, n, generator)
+            c = sample_single(self.label_gaussians, group, label, n, generator, spread)
         elif sampler == "paper" or not spec:
-            c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator)
+            c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread)
         elif sampler == "conditional":
-            c = sample_conditional(self.label_gaussians, spec, n, generator)
+            c = sample_conditional(self.label_gaussians, spec, n, generator, spread)
         else:
-            c = sample_product(self.label_gaussians, spec, n, generator)
+            c = sample_product(self.label_gaussians, spec, n, generator, spread)
         c = c.to(self.device, self.channel_min.dtype)
         i = self.image_encoder(image[None].to(self.device, c.dtype)).expand(n, -1)
         normalized = self.decode(c, i)

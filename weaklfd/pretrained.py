@@ -199,7 +199,8 @@ class WeakLabelModel(
         return parse_spec(spec, self.schema)
 
     def generate(
-        self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0, sampler: str | None = None
+        self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0, sampler: str | None = None,
+        spread: float = 1.0,
     ) -> GeneratedTrajectories:
         """Trajectories for a scene and a specification (the paper's Algorithms 1 and 2).
 
@@ -211,16 +212,19 @@ class WeakLabelModel(
             seed: seed of the latent draws (the same seed gives the same trajectories).
             rate_hz: control rate that maps steps to time from start in the JSON.
             sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
+            spread: scale of the latent draws around their Gaussians' means: 1 the paper's
+                sampling, smaller the label's more typical trajectories, 0 its typical one only.
         """
-        from weaklfd.conditioning import resolve_sampler
+        from weaklfd.conditioning import check_spread, resolve_sampler
 
         sampler = resolve_sampler(sampler)
+        spread = check_spread(spread)
         if int(num) < 1:
             raise WeakLFDError(f"num must be at least 1, got {num}")
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)
         indices = spec_to_indices(words, self.schema)
         tensor, rgb = _to_image_tensor(image)
-        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler)
+        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread)
         return GeneratedTrajectories(
             task=self.task,
             spec=spec if isinstance(spec, str) else ", ".join(words.values()),

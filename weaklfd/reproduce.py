@@ -129,15 +129,15 @@ def fit_command(run: Run, epochs: int, data: str | Path, resume: bool) -> list[s
     return cmd
 
 
-def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int) -> list[str]:
+def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, spread: float = 1.0) -> list[str]:
     """``weaklfd evaluate`` of the run's last.ckpt into its eval folder."""
     return [
         sys.executable, "-m", "weaklfd.cli", "evaluate", "--ckpt", str(run.last_ckpt), "--data", str(data),
         "--out", str(run.eval_dir), "--num", str(num), "--seed", str(eval_seed), "--recipe", str(run.recipe), "--quiet",
-    ]
+    ] + (["--spread", repr(spread)] if spread != 1.0 else [])
 
 
-def evaluation_is_current(run: Run, num: int, eval_seed: int) -> bool:
+def evaluation_is_current(run: Run, num: int, eval_seed: int, spread: float = 1.0) -> bool:
     """The run's metrics.json exists, is of its current last.ckpt, and used these settings."""
     if not run.metrics_path.is_file() or not run.last_ckpt.is_file():
         return False
@@ -146,7 +146,7 @@ def evaluation_is_current(run: Run, num: int, eval_seed: int) -> bool:
     except WeakLFDError:
         return False
     return (
-        metrics.get("num") == num and metrics.get("seed") == eval_seed
+        metrics.get("num") == num and metrics.get("seed") == eval_seed and metrics.get("spread", 1.0) == spread
         and metrics.get("model", {}).get("checkpoint_sha256") == sha256_file(run.last_ckpt)
     )
 
@@ -218,14 +218,16 @@ def _last_line(path: Path) -> str:
     return lines[-1][:300] if lines else ""
 
 
-def prepare(run: Run, epochs: int, data: str | Path, num: int, eval_seed: int, reevaluate: bool, train: bool) -> tuple[str, Job | None]:
+def prepare(
+    run: Run, epochs: int, data: str | Path, num: int, eval_seed: int, reevaluate: bool, train: bool, spread: float = 1.0
+) -> tuple[str, Job | None]:
     """What a run needs: ("reuse" | "resume" | "train" | "evaluate" | "current" | "missing", its job)."""
     done = run.epochs_done()
     if done > epochs:
         raise ReproduceError(f"run {run.run_dir} has {done} epochs, more than the {epochs} asked; use another --out or --epochs {done}")
-    evaluate = Job(run, "evaluate", evaluate_command(run, data, num, eval_seed))
+    evaluate = Job(run, "evaluate", evaluate_command(run, data, num, eval_seed, spread))
     if done == epochs:
-        if not reevaluate and evaluation_is_current(run, num, eval_seed):
+        if not reevaluate and evaluation_is_current(run, num, eval_seed, spread):
             return "current", None
         return "evaluate", evaluate
     if not train:
@@ -252,6 +254,7 @@ def reproduce(
     reevaluate: bool = False,
     figures: bool = True,
     report: Callable[[str], None] = print,
+    spread: float = 1.0,
 ) -> dict:
     """Train, evaluate and summarise the study; returns the pooled metrics (also in ``out/metrics.json``).
 
@@ -271,20 +274,26 @@ def reproduce(
         reevaluate: evaluate again even where a current metrics.json exists.
         figures: draw the figures.
         report: where progress lines go.
+        spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
     """
+    from weaklfd.conditioning import SamplerError, check_spread
     from weaklfd.study import write_study
 
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
+    try:
+        spread = check_spread(spread, "--spread")
+    except SamplerError as err:
+        raise ReproduceError(str(err)) from None
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")
     out = Path(out)
     runs = plan_runs(task, list(variants), list(seeds), out, recipes_dir)
     jobs, missing = [], []
     for run in runs:
-        state, job = prepare(run, epochs, data, num, eval_seed, reevaluate, train)
+        state, job = prepare(run, epochs, data, num, eval_seed, reevaluate, train, spread)
         report(f"{run.name:18s} {state}")
         if job is not None:
             jobs.append(job)

@@ -33,6 +33,9 @@ def rows_of(metrics: dict, sampler: str) -> dict[str, tuple[float, float | None]
     rows["scene-following correlation"] = (metrics["scene_following"]["corr"], TARGETS["scene"])
     rows["image-code std over training scenes"] = (metrics["image_code_std"], None)
     rows["held-out reconstruction MSE"] = (metrics["reconstruction_mse"], None)
+    variety = [v["variety"] for v in metrics["single"].values() if "variety" in v]  # evaluations since 2026-12-17
+    rows["single-label variety (std across draws)"] = (statistics.fmean(variety) if variety else float("nan"), None)
+    rows["latent spread of the draws"] = (float(metrics.get("spread", 1.0)), None)
     return rows
 
 
@@ -44,6 +47,9 @@ def study(folder: Path, variant: str, sampler: str) -> tuple[int, dict[str, tupl
     out = {}
     for name, (_, target) in per_seed[0].items():
         values = [r[name][0] for r in per_seed]
+        if any(v != v for v in values):  # a figure an older evaluation did not record
+            out[name] = (float("nan"), None, target)
+            continue
         out[name] = (statistics.fmean(values), statistics.pstdev(values) if len(values) > 1 else 0.0, target)
     return len(files), out
 
@@ -68,7 +74,7 @@ def main() -> None:
     def fmt(m: float, s: float | None, name: str) -> str:
         if m != m:  # nan: no value
             return ""
-        digits = 4 if "MSE" in name else 2
+        digits = 4 if "MSE" in name else 3 if "variety" in name else 2
         return f"{m:.{digits}f}" if s is None else f"{m:.{digits}f} ({s:.{digits}f})"
 
     heads = [f"{s.name} ({n} seeds)" for s, (n, _) in zip(args.studies, columns)]

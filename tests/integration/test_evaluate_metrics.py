@@ -46,6 +46,26 @@ def test_metrics_json_has_the_issue_shape(metrics):
     assert {"mig", "sap", "dci_disentanglement", "dci_completeness", "dci_informativeness", "axis_purity"} <= set(d)
     assert set(d["axis_purity"]) == {"lateral", "depth", "force", "duration", "speed"}
     assert m["reconstruction_mse"] > 0
+    assert m["spread"] == 1.0 and all(r["variety"] > 0 for r in m["single"].values())
+
+
+def test_spread_zero_draws_every_label_s_typical_trajectory(smoke_ckpt, dataset_dir):
+    from weaklfd.evaluation import evaluate_model
+
+    m = evaluate_model(smoke_ckpt, dataset_dir, num=3, spread=0.0)
+    assert m["spread"] == 0.0
+    for r in m["single"].values():  # every draw the label's mean: one trajectory per scene, judged all or nothing
+        assert r["variety"] == 0.0 and set(r["acc_per_scene"]) <= {0.0, 1.0}
+
+
+@pytest.mark.parametrize("spread", ["-1", "abc", "nan"])
+def test_bad_spread_is_one_line_and_nothing_written(spread, smoke_ckpt, dataset_dir, tmp_path, capsys):
+    out = tmp_path / "eval"
+    code = main(["evaluate", "--ckpt", str(smoke_ckpt), "--data", str(dataset_dir), "--out", str(out), "--spread", spread])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("weaklfd: error: --spread must be a")
+    assert not out.exists()
 
 
 def test_mean_is_the_mean_over_scenes(metrics):

@@ -65,3 +65,44 @@ def test_samplers_refuse_unknown_labels_and_are_reproducible(sampler):
     a = sampler(g, {0: 1, 1: 0}, 5, torch.Generator().manual_seed(3))
     b = sampler(g, {1: 0, 0: 1}, 5, torch.Generator().manual_seed(3))
     assert torch.equal(a, b)  # dict order does not change the stream
+
+
+def _every_sampler(g: LabelGaussians, spec: dict[int, int], n: int, seed: int, spread: float) -> dict[str, torch.Tensor]:
+    from weaklfd.conditioning import sample_composition, standard_normal_prior
+
+    gen = lambda: torch.Generator().manual_seed(seed)  # noqa: E731
+    return {
+        "single": sample_single(g, 0, 1, n, gen(), spread),
+        "paper": sample_composition(g, spec, n, standard_normal_prior(g.latent_dim), gen(), spread),
+        "conditional": sample_conditional(g, spec, n, gen(), spread),
+        "product": sample_product(g, spec, n, gen(), spread),
+    }
+
+
+def test_spread_scales_every_draw_about_its_mean_and_one_is_the_default():
+    g = _gaussians()
+    spec = {0: 1, 1: 0}
+    full = _every_sampler(g, spec, 4000, 3, 1.0)
+    half = _every_sampler(g, spec, 4000, 3, 0.5)
+    none = _every_sampler(g, spec, 5, 3, 0.0)
+    assert torch.equal(full["single"], sample_single(g, 0, 1, 4000, torch.Generator().manual_seed(3)))  # 1: unchanged
+    assert torch.allclose(none["single"], g.means[0, 1].expand(5, -1))  # 0: the label's mean, every draw
+    for name in ("single", "paper", "conditional", "product"):  # the same noise, half the deviation from the mean
+        mean = none[name][:1]
+        if name == "paper":
+            assert torch.allclose(half[name][:, :2] - mean[:, :2], 0.5 * (full[name][:, :2] - mean[:, :2])), name
+            continue
+        assert torch.allclose(none[name], mean.expand(5, -1)), name
+        assert torch.allclose(half[name] - mean, 0.5 * (full[name] - mean)), name
+    specified = [g.group_axes[j] for j in spec]
+    others = [a for a in range(g.latent_dim) if a not in specified]
+    assert torch.allclose(none["paper"][:, specified], torch.stack([g.means[j, l, g.group_axes[j]] for j, l in spec.items()]).expand(5, -1))
+    assert none["paper"][:, others].std(0).min() > 0.1  # Algorithm 2's prior draws are not scaled
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf"), "soft", True])
+def test_a_bad_spread_is_refused_in_one_line(bad):
+    from weaklfd.conditioning import SamplerError, check_spread
+
+    with pytest.raises(SamplerError, match="--spread must be a"):
+        check_spread(bad, "--spread")

@@ -40,6 +40,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="folder for metrics.json (and figures/ with --figures)")
     p.add_argument("--num", default="100", help="trajectories per scene and label (paper: 1000)")
     p.add_argument("--seed", default="0", help="seed of the latent draws")
+    p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
+                   "the paper's sampling, 0 the means only; recorded in metrics.json")
     p.add_argument("--recipe", default=None, help="the recipe the model was trained from (recorded in metrics.json)")
     p.add_argument("--figures", action="store_true", help="also write the traversal and label-Gaussian figures")
     p.add_argument("--json", default=None, help="also write the metrics to this JSON file")
@@ -49,7 +51,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def print_tables(result: dict, console: Console) -> None:
     """The single-label, composition and disentanglement tables of one metrics dict."""
-    table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each")
+    spread = result.get("spread", 1.0)
+    at = "" if spread == 1.0 else f", spread {spread:g}"
+    table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each{at}")
     table.add_column("label")
     table.add_column("accuracy (mean)", justify="right")
     table.add_column("std over scenes", justify="right")
@@ -103,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     with progress:
         task = progress.add_task("evaluate", total=None)
         result = evaluate_model(
-            args.ckpt, args.data, num, seed, recipe=args.recipe,
+            args.ckpt, args.data, num, seed, recipe=args.recipe, spread=args.spread,
             progress=lambda n: progress.advance(task, n), on_start=lambda total: progress.update(task, total=total),
         )
     if not args.quiet:

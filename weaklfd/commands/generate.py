@@ -23,6 +23,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the latent draws, 0 .. 2**32-1")
     p.add_argument("--sampler", default=None, help="how a composition of labels is sampled: paper (Algorithm 2), "
                    "conditional or product (default: the project's measured choice)")
+    p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
+                   "the paper's sampling, 0 the label's typical trajectory only")
     p.add_argument("--rate-hz", type=float, default=10.0, help="control rate for time from start, > 0 (default 10)")
     p.set_defaults(run=run)
 
@@ -30,7 +32,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from weaklfd.generation import generate_files
 
-    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler)
+    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread)
     console = Console()
     for kind, path in paths.items():
         console.print(f"wrote {kind}: {path}")

@@ -57,7 +57,8 @@ def test_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
 
 
 # the experiments' recipes committed with their results (results/<study>/recipes): cited by the READMEs, so they must run
-EXPERIMENTS = sorted((RECIPES.parent / "results").glob("**/recipes/**/*.yaml"))
+# (a study that re-evaluates another's runs links to its recipes folder: run once, from the folder it is in)
+EXPERIMENTS = sorted(p for p in (RECIPES.parent / "results").glob("**/recipes/**/*.yaml") if not p.parent.is_symlink())
 
 
 @pytest.mark.parametrize("recipe", EXPERIMENTS, ids=[str(p.relative_to(RECIPES.parent / "results")) for p in EXPERIMENTS])

@@ -15,6 +15,7 @@ variety.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import combinations
@@ -350,7 +351,7 @@ def check_spread(spread, flag: str = "spread") -> float:
         value = float(spread)
     except (TypeError, ValueError):
         raise SamplerError(f"{flag} must be a number >= 0, got {spread!r}") from None
-    if not value >= 0 or value == float("inf") or isinstance(spread, bool):
+    if isinstance(spread, bool) or not (math.isfinite(value) and value >= 0):
         raise SamplerError(f"{flag} must be a finite number >= 0, got {spread!r}")
     return value
 

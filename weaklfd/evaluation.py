@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, SamplerError, check_spread
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_spread
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
@@ -361,10 +361,7 @@ def evaluate_model(
         raise EvaluationError(f"--num must be a positive integer, got {num}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
-    try:
-        spread = check_spread(spread, "--spread")
-    except SamplerError as err:
-        raise EvaluationError(str(err)) from None
+    spread = check_spread(spread, "--spread")  # a SamplerError: one line from the CLI, like EvaluationError
     module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")

@@ -276,17 +276,14 @@ def reproduce(
         report: where progress lines go.
         spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
     """
-    from weaklfd.conditioning import SamplerError, check_spread
+    from weaklfd.conditioning import check_spread
     from weaklfd.study import write_study
 
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
-    try:
-        spread = check_spread(spread, "--spread")
-    except SamplerError as err:
-        raise ReproduceError(str(err)) from None
+    spread = check_spread(spread, "--spread")
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")
     out = Path(out)

@@ -58,16 +58,6 @@ def test_spread_zero_draws_every_label_s_typical_trajectory(smoke_ckpt, dataset_
         assert r["variety"] == 0.0 and set(r["acc_per_scene"]) <= {0.0, 1.0}
 
 
-@pytest.mark.parametrize("spread", ["-1", "abc", "nan"])
-def test_bad_spread_is_one_line_and_nothing_written(spread, smoke_ckpt, dataset_dir, tmp_path, capsys):
-    out = tmp_path / "eval"
-    code = main(["evaluate", "--ckpt", str(smoke_ckpt), "--data", str(dataset_dir), "--out", str(out), "--spread", spread])
-    assert code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("weaklfd: error: --spread must be a")
-    assert not out.exists()
-
-
 def test_mean_is_the_mean_over_scenes(metrics):
     m, _ = metrics
     for r in m["single"].values():
@@ -84,13 +74,17 @@ def test_evaluation_is_reproducible(metrics, smoke_ckpt, dataset_dir):
     assert again["single"] == m["single"] and again["composition"] == m["composition"]
 
 
-@pytest.mark.parametrize("num", ["0", "-3", "abc", "1.5"])
-def test_bad_num_is_one_line_and_nothing_written(num, smoke_ckpt, dataset_dir, tmp_path, capsys):
+BAD_SETTINGS = [("--num", v, "--num must be a positive integer") for v in ("0", "-3", "abc", "1.5")]
+BAD_SETTINGS += [("--spread", v, "--spread must be a") for v in ("-1", "abc", "nan")]
+
+
+@pytest.mark.parametrize("flag,value,message", BAD_SETTINGS)
+def test_bad_setting_is_one_line_and_nothing_written(flag, value, message, smoke_ckpt, dataset_dir, tmp_path, capsys):
     out = tmp_path / "eval"
-    code = main(["evaluate", "--ckpt", str(smoke_ckpt), "--data", str(dataset_dir), "--out", str(out), "--num", num])
+    code = main(["evaluate", "--ckpt", str(smoke_ckpt), "--data", str(dataset_dir), "--out", str(out), flag, value])
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("weaklfd: error: --num must be a positive integer")
+    assert len(err) == 1 and err[0].startswith(f"weaklfd: error: {message}")
     assert not out.exists()
 
 

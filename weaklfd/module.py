@@ -20,6 +20,9 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
   (:func:`extremes_loss`). The summed MSE weighs a press's peak as one step of 240, so
   reconstructions flatten it, and the force label is its height (``diagnosis/effort_groups.txt``
   in ``results/conditioning``: hard demos reconstructed hard 0.63-0.77 against 0.86).
+- ``timing_weight * W``: W, the squared error of when each channel peaks and dips (a softmax over time,
+  :func:`timing_loss`) as a fraction of T. The extremes term matches a peak's height, not its time, and
+  the speed label is when the press peaks (fast demos reconstructed fast 0.73-0.79 against 0.92).
 """
 
 from __future__ import annotations
@@ -56,6 +59,24 @@ def extremes_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return err.sum(-1).mean()
 
 
+def soft_extreme_times(x: torch.Tensor, temperature: float = 0.05) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T, C) -> the (B, C) times of each channel's maximum and minimum as fractions of T, each the
+    mean time under a softmax over time of the values / ``temperature`` (differentiable argmax/argmin)."""
+    t = torch.linspace(0.0, 1.0, x.shape[1], device=x.device, dtype=x.dtype)[None, :, None]
+    t_max = (torch.softmax(x / temperature, dim=1) * t).sum(1)
+    t_min = (torch.softmax(-x / temperature, dim=1) * t).sum(1)
+    return t_max, t_min
+
+
+def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 0.05) -> torch.Tensor:
+    """Squared error of the (B, T, C) reconstructions' per-channel peak and dip times
+    (:func:`soft_extreme_times`, the target's held fixed), summed over channels and both, averaged over the batch."""
+    r_max, r_min = soft_extreme_times(recon, temperature)
+    with torch.no_grad():
+        t_max, t_min = soft_extreme_times(target, temperature)
+    return ((r_max - t_max).pow(2) + (r_min - t_min).pow(2)).sum(-1).mean()
+
+
 class WeakLabelModule(L.LightningModule):
     """Image-conditioned trajectory and label model (CVAE) with weakly supervised latent axes.
 
@@ -84,6 +105,9 @@ class WeakLabelModule(L.LightningModule):
             the scene from i. 0 (the paper) adds no adversary.
         peak_weight: weight of the squared error of each channel's extremes over time
             (:func:`extremes_loss`); 0 (the paper) adds none.
+        timing_weight: weight of the squared error of when each channel peaks and dips
+            (:func:`timing_loss`); 0 (the paper) adds none.
+        timing_temperature: softmax temperature of that term, in normalised units (the data span [-1, 1]).
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -115,6 +139,8 @@ class WeakLabelModule(L.LightningModule):
         time_features: int = 0,
         position_adversary: float = 0.0,
         peak_weight: float = 0.0,
+        timing_weight: float = 0.0,
+        timing_temperature: float = 0.05,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -138,6 +164,8 @@ class WeakLabelModule(L.LightningModule):
         encoders = {"conv": ImageEncoder, "keypoints": KeypointImageEncoder}
         if image_encoder not in encoders:
             raise ValueError(f"image_encoder must be one of {', '.join(encoders)}, got {image_encoder!r}")
+        if not timing_temperature > 0:
+            raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
@@ -214,6 +242,10 @@ class WeakLabelModule(L.LightningModule):
             peak = extremes_loss(out["recon"], batch[TRAJECTORY])
             loss = loss + hp.peak_weight * peak
             logs.update({f"{stage}/loss": loss, f"{stage}/peak": peak})
+        if hp.timing_weight > 0:
+            timing = timing_loss(out["recon"], batch[TRAJECTORY], hp.timing_temperature)
+            loss = loss + hp.timing_weight * timing
+            logs.update({f"{stage}/loss": loss, f"{stage}/timing": timing})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:

@@ -190,9 +190,32 @@ def test_the_extremes_loss_sees_a_flattened_peak_that_the_mse_barely_sees():
     assert "train/peak" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
 
 
+def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
+    from weaklfd.module import extremes_loss, timing_loss
+
+    target = torch.zeros(2, 240, 14)
+    target[:, 58:62, 8] = 1.0  # a press peaking at step 60 (fast: the heuristic's bound is 80)
+    late = torch.zeros_like(target)
+    late[:, 118:122, 8] = 1.0  # the same press peaking at step 120 (slow)
+    assert float(extremes_loss(late, target)) == 0.0  # same height: the extremes term is blind to it
+    assert float(timing_loss(target, target)) == pytest.approx(0.0, abs=1e-12)
+    assert float(timing_loss(late, target)) == pytest.approx((60 / 239) ** 2, rel=1e-3)  # one channel's peak, 60 steps late
+    late.requires_grad_(True)
+    timing_loss(late, target).backward()
+    assert late.grad[0, 60, 8] < 0 < late.grad[0, 120, 8]  # descending it raises the early step, lowers the late one
+    torch.manual_seed(0)
+    module = WeakLabelModule(timing_weight=3.0)
+    loss, logs = module._losses(_batch(), "train")
+    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 10.0 * logs["train/ce"] + 3.0 * logs["train/timing"]
+    assert torch.allclose(loss, expected) and logs["train/timing"] > 0
+    assert "train/timing" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="image_encoder must be one of"):
         WeakLabelModule(image_encoder="resnet")
+    with pytest.raises(ValueError, match="timing_temperature must be > 0"):
+        WeakLabelModule(timing_temperature=0.0)
     with pytest.raises(ValueError, match="beta_unaligned needs beta > 0"):
         WeakLabelModule(beta=0.0, beta_unaligned=1.0)
     module = WeakLabelModule(beta=0.5, beta_unaligned=2.0)

@@ -59,7 +59,7 @@ def extremes_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return err.sum(-1).mean()
 
 
-def soft_extreme_times(x: torch.Tensor, temperature: float = 0.05) -> tuple[torch.Tensor, torch.Tensor]:
+def soft_extreme_times(x: torch.Tensor, temperature: float = 0.02) -> tuple[torch.Tensor, torch.Tensor]:
     """(B, T, C) -> the (B, C) times of each channel's maximum and minimum as fractions of T, each the
     mean time under a softmax over time of the values / ``temperature`` (differentiable argmax/argmin)."""
     t = torch.linspace(0.0, 1.0, x.shape[1], device=x.device, dtype=x.dtype)[None, :, None]
@@ -68,7 +68,7 @@ def soft_extreme_times(x: torch.Tensor, temperature: float = 0.05) -> tuple[torc
     return t_max, t_min
 
 
-def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 0.05) -> torch.Tensor:
+def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 0.02) -> torch.Tensor:
     """Squared error of the (B, T, C) reconstructions' per-channel peak and dip times
     (:func:`soft_extreme_times`, the target's held fixed), summed over channels and both, averaged over the batch."""
     r_max, r_min = soft_extreme_times(recon, temperature)
@@ -107,7 +107,8 @@ class WeakLabelModule(L.LightningModule):
             (:func:`extremes_loss`); 0 (the paper) adds none.
         timing_weight: weight of the squared error of when each channel peaks and dips
             (:func:`timing_loss`); 0 (the paper) adds none.
-        timing_temperature: softmax temperature of that term, in normalised units (the data span [-1, 1]).
+        timing_temperature: softmax temperature of that term, in normalised units (the data span [-1, 1]);
+            0.05 was too soft to see a long press's slight decay over its hold, 0.02 saw it (more-scenes study).
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -140,7 +141,7 @@ class WeakLabelModule(L.LightningModule):
         position_adversary: float = 0.0,
         peak_weight: float = 0.0,
         timing_weight: float = 0.0,
-        timing_temperature: float = 0.05,
+        timing_temperature: float = 0.02,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,

@@ -61,6 +61,15 @@ def _names(variants):
     return [PAPER_NAMES.get(v, v) for v in variants]
 
 
+def draws_note(summary: dict, sampler: bool = False) -> str:
+    """How the charted trajectories were drawn, for a title: the composition sampler (``sampler``)
+    and the latent spread when it is not the paper's 1; empty when there is nothing to say."""
+    parts = [f"{summary['sampler']} sampler"] if sampler and summary.get("sampler") else []
+    if summary.get("spread", 1.0) != 1.0:
+        parts.append(f"spread {summary['spread']:g}")
+    return "".join(f", {p}" for p in parts)
+
+
 def composition_chart(summary: dict, path: str | Path) -> Path:
     """Grouped bars: one group per composition, one bar per variant, std over scenes and seeds."""
     variants = list(summary["variants"])
@@ -83,7 +92,8 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("accuracy (all composed labels match)")
     groups = " x ".join(summary["composition_groups"])
-    ax.set_title(f"{summary['task']} (simulated): compositions of {groups}, {summary['epochs']} epochs, seeds {summary['seeds']}", fontsize=10)
+    ax.set_title(f"{summary['task']} (simulated): compositions of {groups}, {summary['epochs']} epochs, seeds {summary['seeds']}"
+                 f"{draws_note(summary, sampler=True)}", fontsize=10)
     fig.legend(fontsize=7, ncol=len(variants), loc="outside lower center", frameon=False)
     return _save(fig, path)
 
@@ -112,7 +122,8 @@ def single_label_chart(summary: dict, path: str | Path) -> Path:
         ax.tick_params(axis="y", labelsize=7)
         if k == 0:
             ax.legend(fontsize=6, loc="lower left")
-    fig.suptitle(f"{summary['task']} (simulated): single-label accuracy, mean and std over test scenes and seeds", fontsize=10)
+    fig.suptitle(f"{summary['task']} (simulated): single-label accuracy, mean and std over test scenes and seeds"
+                 f"{draws_note(summary)}", fontsize=10)
     return _save(fig, path)
 
 

@@ -301,6 +301,7 @@ def write_study(
         "composition_groups": first["composition_groups"],
         "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "spread": first.get("spread", 1.0),
+        "sampler": first.get("sampler"),
         "variants": {v: pool_runs(per_variant[v]) for v in order},
         "runs": paths,
     }

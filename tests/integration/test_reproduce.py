@@ -107,7 +107,8 @@ def test_another_spread_evaluates_again_and_is_recorded(study, dataset_dir, reci
     assert code == 0, cap.err
     assert re.search(r"vae_weak/seed_0\s+evaluate", cap.out) and "start fit" not in cap.out  # the spread is part of "current"
     assert json.loads((copy / "eval" / "vae" / "seed_0" / "metrics.json").read_text())["spread"] == 0.5
-    assert json.loads((copy / "metrics.json").read_text())["spread"] == 0.5
+    summary = json.loads((copy / "metrics.json").read_text())
+    assert summary["spread"] == 0.5 and summary["sampler"] == "product"  # both go into the charts' titles
     assert "spread 0.5" in (copy / "tables.md").read_text() and "--spread 0.5" in (copy / "tables.md").read_text()
     code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", "--spread", "0.5")
     assert code == 0 and "start" not in cap.out

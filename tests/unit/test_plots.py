@@ -28,3 +28,12 @@ def test_bad_effort_limits_are_rejected(tmp_path):
     with pytest.raises(ValueError, match=r"effort_limits must be \(7,\)"):
         plot_demonstration(image, q, tau, 200, "t", tmp_path / "c.png", effort_limits=np.ones(3))
     assert not (tmp_path / "c.png").exists()
+
+
+def test_study_chart_titles_say_how_the_trajectories_were_drawn():
+    from weaklfd.figures import draws_note
+
+    assert draws_note({"spread": 1.0, "sampler": "product"}) == ""  # the paper's sampling, single labels: nothing to add
+    assert draws_note({"spread": 1.0, "sampler": "product"}, sampler=True) == ", product sampler"
+    assert draws_note({"spread": 0.25, "sampler": "paper"}, sampler=True) == ", paper sampler, spread 0.25"
+    assert draws_note({}) == ""  # summaries written before either was recorded

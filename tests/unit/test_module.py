@@ -182,12 +182,6 @@ def test_the_extremes_loss_sees_a_flattened_peak_that_the_mse_barely_sees():
     assert float(extremes_loss(target, target)) == 0.0
     assert float(extremes_loss(flattened, target)) == pytest.approx(0.25)  # one channel's max off by 0.5
     assert float((flattened - target).pow(2).mean()) < 1e-3
-    torch.manual_seed(0)
-    module = WeakLabelModule(peak_weight=7.0)
-    loss, logs = module._losses(_batch(), "train")
-    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 10.0 * logs["train/ce"] + 7.0 * logs["train/peak"]
-    assert torch.allclose(loss, expected) and logs["train/peak"] > 0
-    assert "train/peak" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
 
 
 def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
@@ -203,12 +197,15 @@ def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
     late.requires_grad_(True)
     timing_loss(late, target).backward()
     assert late.grad[0, 60, 8] < 0 < late.grad[0, 120, 8]  # descending it raises the early step, lowers the late one
+
+
+@pytest.mark.parametrize("option, term", [("peak_weight", "peak"), ("timing_weight", "timing")])
+def test_an_added_term_enters_the_loss_with_its_weight_and_is_off_by_default(option, term):
     torch.manual_seed(0)
-    module = WeakLabelModule(timing_weight=3.0)
-    loss, logs = module._losses(_batch(), "train")
-    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 10.0 * logs["train/ce"] + 3.0 * logs["train/timing"]
-    assert torch.allclose(loss, expected) and logs["train/timing"] > 0
-    assert "train/timing" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
+    loss, logs = WeakLabelModule(**{option: 7.0})._losses(_batch(), "train")
+    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 10.0 * logs["train/ce"] + 7.0 * logs[f"train/{term}"]
+    assert torch.allclose(loss, expected) and logs[f"train/{term}"] > 0
+    assert f"train/{term}" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
 
 
 def test_new_options_are_checked():

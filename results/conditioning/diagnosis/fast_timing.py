@@ -11,23 +11,24 @@ training demonstrations intended fast that the heuristic judges fast:
     python results/conditioning/diagnosis/fast_timing.py CKPT [CKPT ...] [--data weak-label-lfd]
 
 Beside each checkpoint's folder it draws ``fast_timing.png``: the shoulder-lift press signal of six
-lost presses, demonstration against reconstruction, with the heuristic's step 80.
+lost presses, demonstration against reconstruction, with the heuristic's step 80 (``DabbingThresholds``).
 
 SIMULATED data.
 """
 
 from __future__ import annotations
 
-import torch
-
 from pathlib import Path
 
+import torch
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from weaklfd.checkpoint import load_module
 from weaklfd.evaluation import load_demos, make_labeler
 from weaklfd.metrics import heuristics as h
+
+TH = h.DabbingThresholds()  # the heuristics' defaults: the near-maximal band and the fast/slow step
 
 
 @torch.no_grad()
@@ -50,17 +51,17 @@ def diagnose(ckpt: str, data: str) -> None:
         lost = sel & ~recon_fast
         print(f"    {name:5s} presses {int(sel.sum()):4d}  lost {int(lost.sum()):3d} ({float(lost.sum() / sel.sum().clamp(min=1)):.2f})")
     lost = demo_fast & ~recon_fast
-    signal = h._press_signals(demo_e)[lost]  # (L, T, P)
+    signal = h._press_signals(demo_e[lost])  # (L, T, P)
     top = signal.amax(1, keepdim=True)
-    held = torch.where(signal >= top - 0.2, signal, torch.nan)
+    held = torch.where(signal >= top - TH.band, signal, torch.nan)
     margin = (top[:, 0] - held.nanmedian(dim=1).values).mean(-1)  # (L,) max above the hold's median
     if len(margin):
         q = torch.quantile(margin, torch.tensor([0.25, 0.5, 0.75], dtype=margin.dtype))
         print(f"  lost: demonstration's maximum above its hold's median (normalised effort) quartiles "
               f"{q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f}")
         print(f"  lost: peak step demo median {float(h.steps_to_peak(demo_e[lost]).median()):.0f}, "
-              f"reconstruction median {float(h.steps_to_peak(recon_e[lost]).median()):.0f} (fast means <= 80)")
-        draw(Path(ckpt).parent.parent / "fast_timing.png", signal, h._press_signals(recon_e)[lost], ckpt)
+              f"reconstruction median {float(h.steps_to_peak(recon_e[lost]).median()):.0f} (fast means <= {TH.slow_steps})")
+        draw(Path(ckpt).parent.parent / "fast_timing.png", signal, h._press_signals(recon_e[lost]), ckpt)
 
 
 def draw(path: Path, demo: torch.Tensor, recon: torch.Tensor, title: str) -> None:
@@ -72,8 +73,8 @@ def draw(path: Path, demo: torch.Tensor, recon: torch.Tensor, title: str) -> Non
         for sig, name, colour in ((demo[k, :, 0], "demonstration", "tab:blue"), (recon[k, :, 0], "reconstruction", "tab:orange")):
             ax.plot(sig.numpy(), color=colour, label=f"{name} (peak {int(sig.argmax())})")
             ax.axvline(int(sig.argmax()), color=colour, lw=0.8, ls=":")
-        ax.axvline(80, color="k", lw=1.0, ls="--")
-        ax.set_xlabel("step (fast: peak <= 80, dashed)")
+        ax.axvline(TH.slow_steps, color="k", lw=1.0, ls="--")
+        ax.set_xlabel(f"step (fast: peak <= {TH.slow_steps}, dashed)")
         ax.set_ylabel("shoulder-lift effort (normalised)")
         ax.legend(fontsize=7)
     fig.suptitle(f"fast, long presses reconstructed slow (SIMULATED)\n{title}", fontsize=9)

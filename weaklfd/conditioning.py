@@ -11,6 +11,15 @@ default, the paper) samples the fitted Gaussians, 0 only their means (every draw
 them it draws the more typical demonstrations of a label (the truncation trick of Brock et al.,
 2019): fewer draws fall where a label's demonstrations overlap another label's, at the cost of
 variety.
+
+Every sampler also takes ``emphasis``, how far each specified label is pushed along its group's
+axis away from the group's other labels: each specified axis is shifted by ``(emphasis - 1) *
+(mu_jl[a] - m_j[a])``, where ``m_j[a]`` is the mean of the group's label means on that axis (for two
+labels, the midpoint between them). 1 (the default, the paper) shifts nothing; 1.5 moves a label
+half its distance from that midpoint further out, so a composition of labels whose demonstrations
+lie near a heuristic's boundary (a long press that is also fast) is drawn where each label is
+unambiguous; 0 draws every label at its group's midpoint. Like a guidance scale, it extrapolates
+beyond the demonstrations, so too large a value leaves them (issue 8 measured where).
 """
 
 from __future__ import annotations
@@ -99,6 +108,16 @@ class LabelGaussians:
             if pairs:
                 out[j] = torch.stack(pairs).mean()
         return out
+
+    def emphasis_shift(self, spec: dict[int, int], emphasis: float) -> Tensor:
+        """(Z,) the shift that ``emphasis`` adds to latents drawn for ``spec`` (module docstring):
+        ``(emphasis - 1) * (mu_jl[a] - m_j[a])`` on each specified group's axis a, 0 elsewhere."""
+        shift = torch.zeros(self.latent_dim, dtype=self.means.dtype, device=self.means.device)
+        for j, l in spec.items():
+            self._check_label(j, l)
+            k, a = self.group_sizes[j], self.group_axes[j]
+            shift[a] = (emphasis - 1.0) * (self.means[j, l, a] - self.means[j, :k, a].mean())
+        return shift
 
     def _check_label(self, group: int, label: int) -> None:
         if not 0 <= group < len(self.group_sizes):
@@ -191,7 +210,8 @@ def _randn(n: int, z: int, like: Tensor, generator: torch.Generator | None) -> T
 
 
 def sample_single(
-    g: LabelGaussians, group: int, label: int, n: int, generator: torch.Generator | None = None, spread: float = 1.0
+    g: LabelGaussians, group: int, label: int, n: int, generator: torch.Generator | None = None, spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> Tensor:
     """Algorithm 1: (n, Z) latents with every axis drawn from N(mu_jl, Sigma_jl).
 
@@ -203,6 +223,8 @@ def sample_single(
         generator: random generator, for reproducible samples.
         spread: scale of the draws' deviation from the mean (module docstring): 1 the fitted
             Gaussian (the paper), 0 its mean only.
+        emphasis: how far the label is pushed along its axis from its group's other labels
+            (module docstring): 1 not at all (the paper).
 
     Raises:
         ValueError: unknown group or label index.
@@ -211,7 +233,7 @@ def sample_single(
     mu = g.means[group, label]  # (Z,)
     tril = torch.linalg.cholesky(g.covariances[group, label])  # (Z, Z)
     # randn @ L^T rather than MultivariateNormal.sample, which takes no generator
-    return mu + spread * _randn(n, g.latent_dim, mu, generator) @ tril.T  # (n, Z)
+    return mu + g.emphasis_shift({group: label}, emphasis) + spread * _randn(n, g.latent_dim, mu, generator) @ tril.T  # (n, Z)
 
 
 def sample_composition(
@@ -221,6 +243,7 @@ def sample_composition(
     prior: Prior,
     generator: torch.Generator | None = None,
     spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> Tensor:
     """Algorithm 2: (n, Z) latents with axis c_j from label y_j's Gaussian, every other axis from the prior.
 
@@ -238,6 +261,7 @@ def sample_composition(
         generator: random generator, for reproducible samples.
         spread: scale of the specified axes' deviation from their labels' means; the prior's
             draws are left as they are (a GS prior's one-hot categories cannot be scaled).
+        emphasis: how far each specified label is pushed along its axis (module docstring).
 
     Raises:
         ValueError: unknown group or label index, or a prior sample of the wrong shape.
@@ -248,10 +272,11 @@ def sample_composition(
     if c.shape != (n, g.latent_dim):
         raise ValueError(f"the prior gave {tuple(c.shape)} samples, expected ({n}, {g.latent_dim})")
     c = c.clone()  # never write into a tensor the prior might hold on to
+    shift = g.emphasis_shift(spec, emphasis)
     for j in sorted(spec):
         a = g.group_axes[j]
         mu, var = g.means[j, spec[j], a], g.covariances[j, spec[j], a, a]
-        c[:, a] = mu + spread * var.sqrt() * _randn(n, 1, c, generator)[:, 0]
+        c[:, a] = mu + shift[a] + spread * var.sqrt() * _randn(n, 1, c, generator)[:, 0]
     return c
 
 
@@ -274,20 +299,23 @@ def aggregate_gaussian(g: LabelGaussians) -> tuple[Tensor, Tensor]:
     return mean, (second + second.T) / 2
 
 
-def _specified_axes(g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator, spread: float = 1.0) -> tuple[list[int], Tensor]:
+def _specified_axes(
+    g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator, spread: float = 1.0, emphasis: float = 1.0
+) -> tuple[list[int], Tensor]:
     """The specified groups' axes (index order) and (n, len) draws from their labels' marginals."""
     axes, values = [], []
+    shift = g.emphasis_shift(spec, emphasis)
     for j in sorted(spec):
-        g._check_label(j, spec[j])
         a = g.group_axes[j]
         mu, var = g.means[j, spec[j], a], g.covariances[j, spec[j], a, a]
         axes.append(a)
-        values.append(mu + spread * var.sqrt() * _randn(n, 1, like, generator)[:, 0])
+        values.append(mu + shift[a] + spread * var.sqrt() * _randn(n, 1, like, generator)[:, 0])
     return axes, torch.stack(values, dim=1)
 
 
 def sample_conditional(
-    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0
+    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> Tensor:
     """(n, Z): each specified axis from its label's marginal (as Algorithm 2), every other axis from
     the aggregate posterior's Gaussian conditioned on those values.
@@ -295,10 +323,11 @@ def sample_conditional(
     Algorithm 2 draws the other axes from the prior, which the trained aggregate posterior need not
     match (issue 8 measured axis means up to 1.3 and stds 0.5-0.7 against N(0, 1)), and ignores how
     they co-vary with the specified axes; the conditional keeps both. ``spread`` scales every
-    draw's deviation from its mean (the specified values' and the conditional's).
+    draw's deviation from its mean (the specified values' and the conditional's); ``emphasis`` shifts
+    the specified values before the rest is conditioned on them.
     """
     mean, cov = aggregate_gaussian(g)
-    axes, values = _specified_axes(g, spec, n, mean, generator, spread)
+    axes, values = _specified_axes(g, spec, n, mean, generator, spread, emphasis)
     rest = [a for a in range(g.latent_dim) if a not in axes]
     s_ss, s_rs = cov[axes][:, axes], cov[rest][:, axes]  # (S, S), (R, S)
     gain = torch.linalg.solve(s_ss, s_rs.T).T  # (R, S): S_rs S_ss^-1
@@ -312,13 +341,15 @@ def sample_conditional(
 
 
 def sample_product(
-    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0
+    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> Tensor:
     """(n, Z) from the product of the specified labels' full Gaussians, prod_j N(mu_jl, Sigma_jl).
 
     The product is the Gaussian whose precision is the sum of the labels' precisions: where every
     label's demonstrations agree it stays, where one label is sharp it wins. One label: Algorithm 1.
-    ``spread`` scales the draws' deviation from the product's mean.
+    ``spread`` scales the draws' deviation from the product's mean; ``emphasis`` shifts its mean
+    along the specified axes.
     """
     precision, shift = 0, 0
     for j in sorted(spec):
@@ -327,7 +358,7 @@ def sample_product(
         precision = precision + inv
         shift = shift + inv @ g.means[j, spec[j]]
     cov = torch.linalg.inv(precision)
-    mean = cov @ shift
+    mean = cov @ shift + g.emphasis_shift(spec, emphasis)
     tril = torch.linalg.cholesky((cov + cov.T) / 2)
     return mean + spread * _randn(n, g.latent_dim, mean, generator) @ tril.T
 
@@ -337,7 +368,7 @@ DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "p
 
 
 class SamplerError(WeakLFDError, ValueError):
-    """A composition sampler that is not one of :data:`SAMPLERS`, or a spread that is not a number >= 0."""
+    """A composition sampler that is not one of :data:`SAMPLERS`, or a spread or emphasis that is not a number >= 0."""
 
 
 def check_spread(spread, flag: str = "spread") -> float:
@@ -354,6 +385,11 @@ def check_spread(spread, flag: str = "spread") -> float:
     if isinstance(spread, bool) or not (math.isfinite(value) and value >= 0):
         raise SamplerError(f"{flag} must be a finite number >= 0, got {spread!r}")
     return value
+
+
+def check_emphasis(emphasis, flag: str = "emphasis") -> float:
+    """``emphasis`` as a float if it is a finite number >= 0; SamplerError naming ``flag`` otherwise."""
+    return check_spread(emphasis, flag)
 
 
 def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:

@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_spread
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
@@ -157,18 +157,19 @@ def _mean_std(values: list[float]) -> tuple[float, float]:
 
 @torch.no_grad()
 def single_label_scores(
-    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, spread: float = 1.0
+    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, **draws
 ) -> dict:
     """{label: {acc_mean, acc_std, acc_per_scene, mae, misclassified, variety}} of single-label
     generation; ``variety``: the generated trajectories' std across draws, averaged over the
-    normalised values and the scenes (what a smaller ``spread`` gives up)."""
+    normalised values and the scenes (what a smaller ``spread`` gives up). ``draws``: ``spread`` and
+    ``emphasis`` of ``module.generate``."""
     schema = module.schema
     out = {}
     for j, group in enumerate(schema.groups):
         for l, word in enumerate(group.labels):
             accs, errors, variety = [], [], []
             for k, scene in enumerate(scenes):
-                gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, k, j, l), spread=spread)
+                gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, k, j, l), **draws)
                 variety.append(float(gen["normalized"].std(0, correction=0).mean()))
                 obj = scene.landmarks[None].expand(num, -1, -1)
                 pred = labeler(gen["positions"].double(), gen["efforts"], obj)  # (num, G)
@@ -193,7 +194,7 @@ def single_label_scores(
 @torch.no_grad()
 def composition_scores(
     module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER,
-    spread: float = 1.0,
+    **draws,
 ) -> dict:
     """{"w1 w2 w3": {acc_mean, acc_std, acc_per_scene}}: the share of trajectories generated from a
     composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it."""
@@ -204,7 +205,7 @@ def composition_scores(
         accs = []
         for k, scene in enumerate(scenes):
             spec = dict(zip(groups, combo))
-            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler, spread=spread)
+            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler, **draws)
             pred = labeler(gen["positions"].double(), gen["efforts"], scene.landmarks[None].expand(num, -1, -1))
             accs.append(float((pred[:, groups] == torch.tensor(combo)).all(dim=1).float().mean()))
             if progress:
@@ -235,7 +236,7 @@ def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.
 
 @torch.no_grad()
 def scene_following_scores(
-    module, labeler, scenes: list[Scene], train: Demos, num: int, seed: int, progress: Progress | None = None, spread: float = 1.0
+    module, labeler, scenes: list[Scene], train: Demos, num: int, seed: int, progress: Progress | None = None, **draws
 ) -> dict:
     """:func:`~weaklfd.metrics.scene_following.scene_following` of every spatial label over the
     held-out scenes, and the means over them (``corr``, ``offset_error``).
@@ -251,7 +252,7 @@ def scene_following_scores(
         target = landmark_of(schema, l)
         points = []
         for scene in scenes:
-            gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l), spread=spread)
+            gen = module.generate(scene.image, {j: l}, num, seed=_seed(seed, 104729, j, l), **draws)
             points.append(spatial_points(labeler, gen["positions"]).mean(0).numpy())
             if progress:
                 progress(num)
@@ -343,6 +344,7 @@ def evaluate_model(
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
     spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> dict:
     """The whole evaluation of one checkpoint, as the ``metrics.json`` dict (NaN where undefined).
 
@@ -356,12 +358,16 @@ def evaluate_model(
         on_start: called once with the total number of trajectories, before generation starts.
         spread: scale of every latent draw's deviation from its Gaussian's mean (1: the paper's
             sampling; smaller draws more typical demonstrations, :mod:`weaklfd.conditioning`).
+        emphasis: how far every specified label is pushed along its group's axis away from the
+            group's other labels (1: the paper's sampling, :mod:`weaklfd.conditioning`).
     """
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise EvaluationError(f"--num must be a positive integer, got {num}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
     spread = check_spread(spread, "--spread")  # a SamplerError: one line from the CLI, like EvaluationError
+    emphasis = check_emphasis(emphasis, "--emphasis")
+    draws = {"spread": spread, "emphasis": emphasis}
     module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
@@ -372,9 +378,9 @@ def evaluate_model(
     scenes = held_out_scenes(test, schema)
     if on_start:
         on_start(work_units(schema, len(scenes), num))
-    single = single_label_scores(module, labeler, scenes, num, seed, progress, spread)
-    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, spread=spread) for name in SAMPLERS}
-    following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, spread)
+    single = single_label_scores(module, labeler, scenes, num, seed, progress, **draws)
+    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in SAMPLERS}
+    following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, **draws)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
     scores = disentanglement_scores(codes_test.numpy(), test.true_labels, codes_train.numpy(), train.true_labels, axes, seed)
@@ -397,6 +403,7 @@ def evaluate_model(
         "scene_ids": [s.scene_id for s in scenes],
         "seed": seed,
         "spread": spread,
+        "emphasis": emphasis,
         "units": {"mae": "normalised image coordinates (u / width, v / height)", "acc": "fraction of trajectories", "variety": "std across draws per normalised value ([-1, 1] channels)",
                   "reconstruction_mse": "per normalised value ([-1, 1] channels)", "mutual information": "nats"},
     }

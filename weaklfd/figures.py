@@ -63,10 +63,11 @@ def _names(variants):
 
 def draws_note(summary: dict, sampler: bool = False) -> str:
     """How the charted trajectories were drawn, for a title: the composition sampler (``sampler``)
-    and the latent spread when it is not the paper's 1; empty when there is nothing to say."""
+    and the latent spread and emphasis where they are not the paper's 1; empty when there is nothing to say."""
     parts = [f"{summary['sampler']} sampler"] if sampler and summary.get("sampler") else []
-    if summary.get("spread", 1.0) != 1.0:
-        parts.append(f"spread {summary['spread']:g}")
+    for name in ("spread", "emphasis"):
+        if summary.get(name, 1.0) != 1.0:
+            parts.append(f"{name} {summary[name]:g}")
     return "".join(f", {p}" for p in parts)
 
 

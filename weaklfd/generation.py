@@ -57,6 +57,7 @@ def generate_files(
     rate_hz: float = 10.0,
     sampler: str | None = None,
     spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> dict[str, Path]:
     """Load a model, read the scene and the specification, generate ``num`` trajectories, write them.
 
@@ -72,11 +73,13 @@ def generate_files(
         rate_hz: control rate that maps steps to time from start (the paper gives none).
         sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
         spread: scale of the latent draws around their Gaussians' means (1: the paper; 0: the means).
+        emphasis: how far each specified label is pushed along its axis (1: the paper; :mod:`weaklfd.conditioning`).
     """
-    from weaklfd.conditioning import check_spread, resolve_sampler
+    from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 
     sampler = resolve_sampler(sampler, "--sampler")
     spread = check_spread(spread, "--spread")
+    emphasis = check_emphasis(emphasis, "--emphasis")
     if not 1 <= num <= MAX_NUM:
         raise WeakLFDError(f"--num must be between 1 and {MAX_NUM}, got {num}")
     if not (math.isfinite(rate_hz) and rate_hz > 0):
@@ -88,7 +91,7 @@ def generate_files(
     image = read_scene_image(image_path)
     words = parse_spec(spec, module.schema)
     indices = spec_to_indices(words, module.schema)
-    out = module.generate(torch.from_numpy(image).permute(2, 0, 1).float() / 255.0, indices, num, seed, sampler=sampler, spread=spread)
+    out = module.generate(torch.from_numpy(image).permute(2, 0, 1).float() / 255.0, indices, num, seed, sampler=sampler, spread=spread, emphasis=emphasis)
     positions, efforts = out["positions"].numpy(), out["efforts"].numpy()
     time_s = np.arange(positions.shape[1]) / rate_hz
 
@@ -106,6 +109,7 @@ def generate_files(
         "seed": seed,
         "sampler": sampler,
         "spread": spread,
+        "emphasis": emphasis,
         "rate_hz": rate_hz,
         "joint_names": list(JOINT_NAMES),
         "units": {"positions": "rad", "efforts": "N m", "time_from_start": "s"},

@@ -388,7 +388,7 @@ class WeakLabelModule(L.LightningModule):
     @torch.no_grad()
     def generate(
         self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
-        spread: float = 1.0,
+        spread: float = 1.0, emphasis: float = 1.0,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a user specification (Algorithms 1 and 2 of the paper).
 
@@ -406,6 +406,8 @@ class WeakLabelModule(L.LightningModule):
                 (the product of the labels' Gaussians).
             spread: scale of the latent draws' deviation from their Gaussian's mean
                 (:mod:`weaklfd.conditioning`): 1 the fitted Gaussians (the paper), 0 their means.
+            emphasis: how far each specified label is pushed along its group's axis away from the
+                group's other labels (:mod:`weaklfd.conditioning`): 1 not at all (the paper).
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
@@ -419,13 +421,13 @@ class WeakLabelModule(L.LightningModule):
         generator = torch.Generator().manual_seed(seed)
         if len(spec) == 1:
             (group, label), = spec.items()
-            c = sample_single(self.label_gaussians, group, label, n, generator, spread)
+            c = sample_single(self.label_gaussians, group, label, n, generator, spread, emphasis)
         elif sampler == "paper" or not spec:
-            c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread)
+            c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread, emphasis)
         elif sampler == "conditional":
-            c = sample_conditional(self.label_gaussians, spec, n, generator, spread)
+            c = sample_conditional(self.label_gaussians, spec, n, generator, spread, emphasis)
         else:
-            c = sample_product(self.label_gaussians, spec, n, generator, spread)
+            c = sample_product(self.label_gaussians, spec, n, generator, spread, emphasis)
         c = c.to(self.device, self.channel_min.dtype)
         i = self.image_encoder(image[None].to(self.device, c.dtype)).expand(n, -1)
         normalized = self.decode(c, i)

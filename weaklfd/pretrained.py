@@ -200,7 +200,7 @@ class WeakLabelModel(
 
     def generate(
         self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0, sampler: str | None = None,
-        spread: float = 1.0,
+        spread: float = 1.0, emphasis: float = 1.0,
     ) -> GeneratedTrajectories:
         """Trajectories for a scene and a specification (the paper's Algorithms 1 and 2).
 
@@ -214,17 +214,20 @@ class WeakLabelModel(
             sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
             spread: scale of the latent draws around their Gaussians' means: 1 the paper's
                 sampling, smaller the label's more typical trajectories, 0 its typical one only.
+            emphasis: how far each specified label is pushed along its concept axis away from its
+                group's other labels: 1 the paper's sampling, 1.5 half as far again.
         """
-        from weaklfd.conditioning import check_spread, resolve_sampler
+        from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 
         sampler = resolve_sampler(sampler)
         spread = check_spread(spread)
+        emphasis = check_emphasis(emphasis)
         if int(num) < 1:
             raise WeakLFDError(f"num must be at least 1, got {num}")
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)
         indices = spec_to_indices(words, self.schema)
         tensor, rgb = _to_image_tensor(image)
-        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread)
+        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread, emphasis=emphasis)
         return GeneratedTrajectories(
             task=self.task,
             spec=spec if isinstance(spec, str) else ", ".join(words.values()),

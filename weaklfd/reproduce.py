@@ -129,15 +129,20 @@ def fit_command(run: Run, epochs: int, data: str | Path, resume: bool) -> list[s
     return cmd
 
 
-def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, spread: float = 1.0) -> list[str]:
-    """``weaklfd evaluate`` of the run's last.ckpt into its eval folder."""
+PAPER_DRAWS = {"spread": 1.0, "emphasis": 1.0}  # the evaluation's latent-draw settings, at the paper's values
+
+
+def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, draws: dict | None = None) -> list[str]:
+    """``weaklfd evaluate`` of the run's last.ckpt into its eval folder; ``draws``: ``spread`` and
+    ``emphasis`` (a flag each where it differs from :data:`PAPER_DRAWS`)."""
+    flags = [arg for name, value in {**PAPER_DRAWS, **(draws or {})}.items() if value != PAPER_DRAWS[name] for arg in (f"--{name}", repr(value))]
     return [
         sys.executable, "-m", "weaklfd.cli", "evaluate", "--ckpt", str(run.last_ckpt), "--data", str(data),
         "--out", str(run.eval_dir), "--num", str(num), "--seed", str(eval_seed), "--recipe", str(run.recipe), "--quiet",
-    ] + (["--spread", repr(spread)] if spread != 1.0 else [])
+    ] + flags
 
 
-def evaluation_is_current(run: Run, num: int, eval_seed: int, spread: float = 1.0) -> bool:
+def evaluation_is_current(run: Run, num: int, eval_seed: int, draws: dict | None = None) -> bool:
     """The run's metrics.json exists, is of its current last.ckpt, and used these settings."""
     if not run.metrics_path.is_file() or not run.last_ckpt.is_file():
         return False
@@ -146,7 +151,8 @@ def evaluation_is_current(run: Run, num: int, eval_seed: int, spread: float = 1.
     except WeakLFDError:
         return False
     return (
-        metrics.get("num") == num and metrics.get("seed") == eval_seed and metrics.get("spread", 1.0) == spread
+        metrics.get("num") == num and metrics.get("seed") == eval_seed
+        and all(metrics.get(name, 1.0) == value for name, value in {**PAPER_DRAWS, **(draws or {})}.items())
         and metrics.get("model", {}).get("checkpoint_sha256") == sha256_file(run.last_ckpt)
     )
 
@@ -219,15 +225,15 @@ def _last_line(path: Path) -> str:
 
 
 def prepare(
-    run: Run, epochs: int, data: str | Path, num: int, eval_seed: int, reevaluate: bool, train: bool, spread: float = 1.0
+    run: Run, epochs: int, data: str | Path, num: int, eval_seed: int, reevaluate: bool, train: bool, draws: dict | None = None
 ) -> tuple[str, Job | None]:
     """What a run needs: ("reuse" | "resume" | "train" | "evaluate" | "current" | "missing", its job)."""
     done = run.epochs_done()
     if done > epochs:
         raise ReproduceError(f"run {run.run_dir} has {done} epochs, more than the {epochs} asked; use another --out or --epochs {done}")
-    evaluate = Job(run, "evaluate", evaluate_command(run, data, num, eval_seed, spread))
+    evaluate = Job(run, "evaluate", evaluate_command(run, data, num, eval_seed, draws))
     if done == epochs:
-        if not reevaluate and evaluation_is_current(run, num, eval_seed, spread):
+        if not reevaluate and evaluation_is_current(run, num, eval_seed, draws):
             return "current", None
         return "evaluate", evaluate
     if not train:
@@ -255,6 +261,7 @@ def reproduce(
     figures: bool = True,
     report: Callable[[str], None] = print,
     spread: float = 1.0,
+    emphasis: float = 1.0,
 ) -> dict:
     """Train, evaluate and summarise the study; returns the pooled metrics (also in ``out/metrics.json``).
 
@@ -275,22 +282,23 @@ def reproduce(
         figures: draw the figures.
         report: where progress lines go.
         spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
+        emphasis: how far the evaluation pushes each specified label along its axis (1: the paper).
     """
-    from weaklfd.conditioning import check_spread
+    from weaklfd.conditioning import check_emphasis, check_spread
     from weaklfd.study import write_study
 
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
-    spread = check_spread(spread, "--spread")
+    draws = {"spread": check_spread(spread, "--spread"), "emphasis": check_emphasis(emphasis, "--emphasis")}
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")
     out = Path(out)
     runs = plan_runs(task, list(variants), list(seeds), out, recipes_dir)
     jobs, missing = [], []
     for run in runs:
-        state, job = prepare(run, epochs, data, num, eval_seed, reevaluate, train, spread)
+        state, job = prepare(run, epochs, data, num, eval_seed, reevaluate, train, draws)
         report(f"{run.name:18s} {state}")
         if job is not None:
             jobs.append(job)

@@ -174,6 +174,7 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
         f"Settings: {summary['epochs']} epochs, seeds {summary['seeds']}, {summary['num']} samples per test scene and label, "
         f"{summary['scenes']} test scenes"
         + ("" if summary.get("spread", 1.0) == 1.0 else f", latent draws at spread {summary['spread']:g} (1: the paper's sampling)")
+        + ("" if summary.get("emphasis", 1.0) == 1.0 else f", labels drawn at emphasis {summary['emphasis']:g} along their axes (1: the paper's sampling)")
         + ". Accuracy: mean (std) over test scenes and seeds; MAE: landmark error of the "
         "misclassified trajectories in normalised image coordinates (u / width, v / height).",
         "",
@@ -301,6 +302,7 @@ def write_study(
         "composition_groups": first["composition_groups"],
         "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "spread": first.get("spread", 1.0),
+        "emphasis": first.get("emphasis", 1.0),
         "sampler": first.get("sampler"),
         "variants": {v: pool_runs(per_variant[v]) for v in order},
         "runs": paths,
@@ -314,7 +316,7 @@ def write_study(
         summary["figures"] = [str(p.relative_to(out)) for p in study_figures(task, summary, by_variant, data, out / "figures")]
     seeds = " ".join(str(s) for s in summary["seeds"])
     where = (f" --data {data}" if str(data) != "weak-label-lfd" else "") + (f" --recipes {recipes_dir}" if recipes_dir else "")
-    where += f" --spread {summary['spread']:g}" if summary["spread"] != 1.0 else ""
+    where += "".join(f" --{name} {summary[name]:g}" for name in ("spread", "emphasis") if summary[name] != 1.0)
     summary["recipes"] = str(recipes_dir or "recipes")
     base = f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)}{where}"
     commands = [base, f"{base} --no-train   # tables and figures only"]

@@ -255,6 +255,7 @@ CASES = {
     "generate-sampler-unknown": (lambda c: c.generate("--sampler", "magic"), "--sampler must be one of paper, conditional, product"),
     "generate-spread-negative": (lambda c: c.generate("--spread", "-0.5"), "--spread must be a finite number >= 0"),
     "generate-spread-word": (lambda c: c.generate("--spread", "wide"), "--spread must be a number >= 0"),
+    "generate-emphasis-negative": (lambda c: c.generate("--emphasis", "-2"), "--emphasis must be a finite number >= 0"),
     "generate-seed-negative": (lambda c: c.generate("--seed", "-1"), "seed must be"),
     "generate-image-missing": (lambda c: c.generate(image=c.tmp / "none.png"), "does not exist"),
     "generate-image-not-an-image": (lambda c: c.generate(image=_write(c.tmp / "s.png", b"hello")), "not an image"),

@@ -75,7 +75,7 @@ def test_evaluation_is_reproducible(metrics, smoke_ckpt, dataset_dir):
 
 
 BAD_SETTINGS = [("--num", v, "--num must be a positive integer") for v in ("0", "-3", "abc", "1.5")]
-BAD_SETTINGS += [("--spread", v, "--spread must be a") for v in ("-1", "abc", "nan")]
+BAD_SETTINGS += [(flag, v, f"{flag} must be a") for flag in ("--spread", "--emphasis") for v in ("-1", "abc", "nan")]
 
 
 @pytest.mark.parametrize("flag,value,message", BAD_SETTINGS)

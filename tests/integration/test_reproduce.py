@@ -99,18 +99,19 @@ def test_more_epochs_resume_the_run(study, dataset_dir, recipes, capsys, tmp_pat
     assert json.loads((copy / "metrics.json").read_text())["epochs"] == 2
 
 
-def test_another_spread_evaluates_again_and_is_recorded(study, dataset_dir, recipes, capsys, tmp_path):
+@pytest.mark.parametrize("name, value", [("spread", 0.5), ("emphasis", 1.5)])
+def test_other_draws_evaluate_again_and_are_recorded(name, value, study, dataset_dir, recipes, capsys, tmp_path):
     out, _ = study
     copy = tmp_path / "s"
     shutil.copytree(out, copy)
-    code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", "--spread", "0.5")
+    code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", f"--{name}", str(value))
     assert code == 0, cap.err
-    assert re.search(r"vae_weak/seed_0\s+evaluate", cap.out) and "start fit" not in cap.out  # the spread is part of "current"
-    assert json.loads((copy / "eval" / "vae" / "seed_0" / "metrics.json").read_text())["spread"] == 0.5
+    assert re.search(r"vae_weak/seed_0\s+evaluate", cap.out) and "start fit" not in cap.out  # the draws are part of "current"
+    assert json.loads((copy / "eval" / "vae" / "seed_0" / "metrics.json").read_text())[name] == value
     summary = json.loads((copy / "metrics.json").read_text())
-    assert summary["spread"] == 0.5 and summary["sampler"] == "product"  # both go into the charts' titles
-    assert "spread 0.5" in (copy / "tables.md").read_text() and "--spread 0.5" in (copy / "tables.md").read_text()
-    code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", "--spread", "0.5")
+    assert summary[name] == value and summary["sampler"] == "product"  # both go into the charts' titles
+    assert f"{name} {value:g}" in (copy / "tables.md").read_text() and f"--{name} {value:g}" in (copy / "tables.md").read_text()
+    code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", f"--{name}", str(value))
     assert code == 0 and "start" not in cap.out
 
 
@@ -124,7 +125,7 @@ def test_fewer_epochs_than_trained_is_one_line(study, dataset_dir, recipes, caps
     assert code == 2 and cap.err.count("\n") == 1 and "not finished" in cap.err
 
 
-@pytest.mark.parametrize("bad", [["--epochs", "0"], ["--seeds", "-1"], ["--num", "x"], ["--variants", "nope"], ["--jobs", "0"], ["--spread", "-1"]])
+@pytest.mark.parametrize("bad", [["--epochs", "0"], ["--seeds", "-1"], ["--num", "x"], ["--variants", "nope"], ["--jobs", "0"], ["--spread", "-1"], ["--emphasis", "x"]])
 def test_bad_arguments_are_one_line(bad, tmp_path, dataset_dir, capsys):
     code = main(["reproduce", "--out", str(tmp_path / "o"), "--data", str(dataset_dir), *bad])
     err = capsys.readouterr().err

@@ -226,3 +226,13 @@ def test_generate_offers_every_sampler(smoke_ckpt):
     assert not torch.equal(outs["paper"], outs["product"]) and all(o.shape == (3, 8) for o in outs.values())
     with pytest.raises(ValueError, match="unknown sampler"):
         module.generate(image, {2: 1, 3: 0}, n=1, sampler="magic")
+
+
+@pytest.mark.parametrize("sampler", ["paper", "conditional", "product"])
+def test_generate_passes_the_emphasis_to_every_sampler(smoke_ckpt, sampler):
+    module = load_module(smoke_ckpt)
+    image, spec = torch.rand(3, 128, 128), {2: 1, 3: 0, 4: 1}
+    base, pushed = (module.generate(image, spec, n=3, seed=0, sampler=sampler, emphasis=e)["c"] for e in (1.0, 2.0))
+    shift = module.label_gaussians.emphasis_shift(spec, 2.0).to(base.dtype)
+    axes = [module.label_gaussians.group_axes[j] for j in spec]
+    assert torch.allclose((pushed - base)[:, axes], shift[axes].expand(3, -1), atol=1e-5)

@@ -36,4 +36,5 @@ def test_study_chart_titles_say_how_the_trajectories_were_drawn():
     assert draws_note({"spread": 1.0, "sampler": "product"}) == ""  # the paper's sampling, single labels: nothing to add
     assert draws_note({"spread": 1.0, "sampler": "product"}, sampler=True) == ", product sampler"
     assert draws_note({"spread": 0.25, "sampler": "paper"}, sampler=True) == ", paper sampler, spread 0.25"
+    assert draws_note({"spread": 0.5, "emphasis": 1.5, "sampler": "product"}) == ", spread 0.5, emphasis 1.5"
     assert draws_note({}) == ""  # summaries written before either was recorded

@@ -106,3 +106,49 @@ def test_a_bad_spread_is_refused_in_one_line(bad):
 
     with pytest.raises(SamplerError, match="--spread must be a"):
         check_spread(bad, "--spread")
+
+
+def test_emphasis_shifts_only_the_specified_axes_away_from_the_group_midpoint():
+    from weaklfd.conditioning import sample_composition, standard_normal_prior
+
+    g = _gaussians()
+    spec = {0: 1, 2: 0}
+    gen = lambda: torch.Generator().manual_seed(5)  # noqa: E731
+    shift = torch.zeros(g.latent_dim, dtype=torch.float64)
+    for j, l in spec.items():  # half the label's distance from its group's midpoint, on the group's axis
+        a = g.group_axes[j]
+        shift[a] = 0.5 * (g.means[j, l, a] - g.means[j, :2, a].mean())
+    assert torch.allclose(g.emphasis_shift(spec, 1.5), shift) and shift.count_nonzero() == 2
+    prior = standard_normal_prior(g.latent_dim)
+    single_shift = torch.zeros_like(shift)
+    single_shift[0] = shift[0]  # one label: only its own axis
+    for name, draw, expected in (
+        ("product", lambda e: sample_product(g, spec, 50, gen(), emphasis=e), shift),
+        ("paper", lambda e: sample_composition(g, spec, 50, prior, gen(), emphasis=e), shift),
+        ("single", lambda e: sample_single(g, 0, 1, 50, gen(), emphasis=e), single_shift),
+    ):
+        moved = draw(1.5) - draw(1.0)  # the same noise, so the whole difference is the shift
+        assert torch.allclose(moved, expected.expand(50, -1)), name
+    # the conditional moves the specified values and lets the free axes follow them
+    base, moved = (sample_conditional(g, spec, 50, gen(), emphasis=e) for e in (1.0, 1.5))
+    mean, cov = aggregate_gaussian(g)
+    s, r = [0, 2], [1, 3]
+    gain = torch.linalg.solve(cov[s][:, s], cov[s][:, r]).T
+    assert torch.allclose((moved - base)[:, s], shift[s].expand(50, -1))
+    assert torch.allclose((moved - base)[:, r], (shift[s] @ gain.T).expand(50, -1))
+
+
+def test_emphasis_one_is_the_paper_and_zero_is_the_midpoint():
+    g = _gaussians()
+    assert torch.equal(sample_product(g, {0: 1, 1: 0}, 7, torch.Generator().manual_seed(2), emphasis=1.0),
+                       sample_product(g, {0: 1, 1: 0}, 7, torch.Generator().manual_seed(2)))
+    c = sample_single(g, 1, 0, 3, torch.Generator().manual_seed(2), spread=0.0, emphasis=0.0)
+    assert torch.allclose(c[:, 1], g.means[1, :2, 1].mean().expand(3))  # the label's axis at its group's midpoint
+
+
+@pytest.mark.parametrize("bad", [-1, float("nan"), "loud"])
+def test_a_bad_emphasis_is_refused_in_one_line(bad):
+    from weaklfd.conditioning import SamplerError, check_emphasis
+
+    with pytest.raises(SamplerError, match="--emphasis must be a"):
+        check_emphasis(bad, "--emphasis")

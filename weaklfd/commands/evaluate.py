@@ -42,6 +42,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", default="0", help="seed of the latent draws")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the means only; recorded in metrics.json")
+    p.add_argument("--emphasis", default="1", help="how far each specified label is pushed along its concept axis away from the group's other labels: 1 (default) the paper's sampling, 1.5 half as far again; recorded in metrics.json")
     p.add_argument("--recipe", default=None, help="the recipe the model was trained from (recorded in metrics.json)")
     p.add_argument("--figures", action="store_true", help="also write the traversal and label-Gaussian figures")
     p.add_argument("--json", default=None, help="also write the metrics to this JSON file")
@@ -51,8 +52,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def print_tables(result: dict, console: Console) -> None:
     """The single-label, composition and disentanglement tables of one metrics dict."""
-    spread = result.get("spread", 1.0)
-    at = "" if spread == 1.0 else f", spread {spread:g}"
+    from weaklfd.figures import draws_note
+
+    at = draws_note(result)
     table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each{at}")
     table.add_column("label")
     table.add_column("accuracy (mean)", justify="right")
@@ -107,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     with progress:
         task = progress.add_task("evaluate", total=None)
         result = evaluate_model(
-            args.ckpt, args.data, num, seed, recipe=args.recipe, spread=args.spread,
+            args.ckpt, args.data, num, seed, recipe=args.recipe, spread=args.spread, emphasis=args.emphasis,
             progress=lambda n: progress.advance(task, n), on_start=lambda total: progress.update(task, total=total),
         )
     if not args.quiet:

@@ -25,6 +25,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                    "conditional or product (default: the project's measured choice)")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the label's typical trajectory only")
+    p.add_argument("--emphasis", default="1", help="how far each specified label is pushed along its concept axis away from the group's other labels: 1 (default) the paper's sampling, 1.5 half as far again")
     p.add_argument("--rate-hz", type=float, default=10.0, help="control rate for time from start, > 0 (default 10)")
     p.set_defaults(run=run)
 
@@ -32,7 +33,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from weaklfd.generation import generate_files
 
-    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread)
+    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread,
+                           emphasis=args.emphasis)
     console = Console()
     for kind, path in paths.items():
         console.print(f"wrote {kind}: {path}")

@@ -31,6 +31,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--eval-seed", default="0", help="seed of the evaluation's latent draws")
     p.add_argument("--spread", default="1", help="scale of the evaluation's latent draws around their Gaussians' means "
                    "(1, the default: the paper's sampling)")
+    p.add_argument("--emphasis", default="1", help="how far the evaluation pushes each specified label along its axis "
+                   "away from its group's other labels (1, the default: the paper's sampling)")
     cpus = os.cpu_count() or 1
     # measured on the 2-core machine: two 1-thread trainings side by side beat one 2-thread training
     p.add_argument("--jobs", default=str(max(1, min(2, cpus))), help="runs at the same time")
@@ -56,5 +58,6 @@ def run(args: argparse.Namespace) -> int:
         num=count(args.num, "--num"), eval_seed=count(args.eval_seed, "--eval-seed", minimum=0), parallel=jobs,
         threads=threads, recipes_dir=args.recipes, train=not args.no_train, reevaluate=args.reevaluate,
         figures=not args.no_figures, report=lambda line: console.print(line, highlight=False), spread=args.spread,
+        emphasis=args.emphasis,
     )
     return 0

@@ -76,6 +76,7 @@ def generate_files(
         emphasis: how far each specified label is pushed along its axis (1: the paper; :mod:`weaklfd.conditioning`).
     """
     from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
+    from weaklfd.figures import draws_note
 
     sampler = resolve_sampler(sampler, "--sampler")
     spread = check_spread(spread, "--spread")
@@ -121,7 +122,7 @@ def generate_files(
             for pos, eff in zip(positions, efforts)
         ],
     }
-    title = f"{module.schema.task}: \"{spec}\" -> " + ", ".join(f"{g}={l}" for g, l in words.items()) + f" ({num} samples)"
+    title = f"{module.schema.task}: \"{spec}\" -> " + ", ".join(f"{g}={l}" for g, l in words.items()) + f" ({num} samples{draws_note(record)})"
     try:  # the heuristics need the landmark in the image; a scene without one is drawn unmarked
         from weaklfd.evaluation import judge
 

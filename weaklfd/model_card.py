@@ -280,6 +280,10 @@ def _limitations(metrics: dict, config: dict) -> list[str]:
         f"The spread is over {metrics.get('scenes', 'the')} held-out test scenes with {metrics.get('num', 'n/a')} "
         f"samples per scene and label (seed {metrics.get('seed', 'n/a')}): few scenes, so the std is rough.",
     ]
+    draws = [f"{name} {metrics[name]:g}" for name in ("spread", "emphasis") if _number(metrics.get(name)) not in (None, 1.0)]
+    if draws:
+        items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
+                     "(1: the paper's); `weaklfd generate` draws at 1 unless given `--spread` / `--emphasis`.")
     failed = [f"{label} ({_mean_std(e)})" for label, e in _section(metrics, "single").items()
               if isinstance(e, dict) and _number(e.get("acc_mean")) is not None and e["acc_mean"] < WEAK_ACCURACY]
     if failed:

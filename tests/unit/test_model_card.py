@@ -108,6 +108,14 @@ def test_a_card_names_the_sampler_of_its_compositions_and_shows_every_sampler(ex
     assert "| labels | paper | product (default) |" in card.text and "| hard long fast | 0.125 ± 0.010 | 0.300" in card.text
 
 
+def test_a_card_says_when_its_figures_were_not_drawn_the_paper_s_way(export32, tmp_path):
+    metrics = fixture_metrics(export32)
+    paper = ModelCard.load(write_card(export32, _write(tmp_path, {**metrics, "spread": 1.0, "emphasis": 1.0}), tmp_path / "p.md"))
+    assert "Not the paper's sampling" not in paper.text
+    other = ModelCard.load(write_card(export32, _write(tmp_path, {**metrics, "spread": 0.5, "emphasis": 1.5}), tmp_path / "o.md"))
+    assert "measured with the latent draws at spread 0.5, emphasis 1.5 (1: the paper's)" in other.text
+
+
 def test_a_variant_written_otherwise_is_the_same_variant(export32, tmp_path):
     metrics = fixture_metrics(export32, variant="VAE-weak")
     assert ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "c.md")).data.eval_results

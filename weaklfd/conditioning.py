@@ -363,6 +363,20 @@ def sample_product(
     return mean + spread * _randn(n, g.latent_dim, mean, generator) @ tril.T
 
 
+PAPER_DRAWS = {"spread": 1.0, "emphasis": 1.0}  # every sampler's latent-draw settings, at the paper's values
+
+
+def changed_draws(settings: dict) -> dict:
+    """The latent-draw settings of ``settings`` (a metrics dict, a summary, ...) that differ from
+    :data:`PAPER_DRAWS`, in its order; a missing one counts as the paper's.
+
+    Example:
+        >>> changed_draws({"spread": 0.5, "emphasis": 1.0, "num": 200})
+        {'spread': 0.5}
+    """
+    return {name: settings[name] for name, paper in PAPER_DRAWS.items() if settings.get(name, paper) != paper}
+
+
 SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
 DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "paper" is Algorithm 2
 

@@ -17,6 +17,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from weaklfd.conditioning import changed_draws
 from weaklfd.evaluation import write_atomic
 from weaklfd.plots import TIME_CMAP, project_tool_path
 from weaklfd.robot.camera import Kinect2Camera
@@ -65,9 +66,7 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
     """How the charted trajectories were drawn, for a title: the composition sampler (``sampler``)
     and the latent spread and emphasis where they are not the paper's 1; empty when there is nothing to say."""
     parts = [f"{summary['sampler']} sampler"] if sampler and summary.get("sampler") else []
-    for name in ("spread", "emphasis"):
-        if summary.get(name, 1.0) != 1.0:
-            parts.append(f"{name} {summary[name]:g}")
+    parts += [f"{name} {value:g}" for name, value in changed_draws(summary).items()]
     return "".join(f", {p}" for p in parts)
 
 

@@ -26,6 +26,7 @@ from typing import Any
 from huggingface_hub import EvalResult, ModelCard, ModelCardData
 
 from weaklfd.atomic import atomic_path
+from weaklfd.conditioning import PAPER_DRAWS
 from weaklfd.errors import WeakLFDError
 from weaklfd.pretrained import CONFIG_FILE, OPENREVIEW_URL, PAPER_URL, RECIPE_FILE, WeakLabelModel, _version
 from weaklfd.spec import vocabulary
@@ -280,7 +281,7 @@ def _limitations(metrics: dict, config: dict) -> list[str]:
         f"The spread is over {metrics.get('scenes', 'the')} held-out test scenes with {metrics.get('num', 'n/a')} "
         f"samples per scene and label (seed {metrics.get('seed', 'n/a')}): few scenes, so the std is rough.",
     ]
-    draws = [f"{name} {metrics[name]:g}" for name in ("spread", "emphasis") if _number(metrics.get(name)) not in (None, 1.0)]
+    draws = [f"{name} {metrics[name]:g}" for name, paper in PAPER_DRAWS.items() if _number(metrics.get(name)) not in (None, paper)]
     if draws:
         items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
                      "(1: the paper's); `weaklfd generate` draws at 1 unless given `--spread` / `--emphasis`.")

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from weaklfd.checkpoint import read_checkpoint
+from weaklfd.conditioning import changed_draws
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
 from weaklfd.provenance import sha256_file
@@ -129,13 +130,10 @@ def fit_command(run: Run, epochs: int, data: str | Path, resume: bool) -> list[s
     return cmd
 
 
-PAPER_DRAWS = {"spread": 1.0, "emphasis": 1.0}  # the evaluation's latent-draw settings, at the paper's values
-
-
 def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, draws: dict | None = None) -> list[str]:
     """``weaklfd evaluate`` of the run's last.ckpt into its eval folder; ``draws``: ``spread`` and
-    ``emphasis`` (a flag each where it differs from :data:`PAPER_DRAWS`)."""
-    flags = [arg for name, value in {**PAPER_DRAWS, **(draws or {})}.items() if value != PAPER_DRAWS[name] for arg in (f"--{name}", repr(value))]
+    ``emphasis`` (a flag each where it differs from the paper's, :data:`~weaklfd.conditioning.PAPER_DRAWS`)."""
+    flags = [arg for name, value in changed_draws(draws or {}).items() for arg in (f"--{name}", repr(value))]
     return [
         sys.executable, "-m", "weaklfd.cli", "evaluate", "--ckpt", str(run.last_ckpt), "--data", str(data),
         "--out", str(run.eval_dir), "--num", str(num), "--seed", str(eval_seed), "--recipe", str(run.recipe), "--quiet",
@@ -152,7 +150,7 @@ def evaluation_is_current(run: Run, num: int, eval_seed: int, draws: dict | None
         return False
     return (
         metrics.get("num") == num and metrics.get("seed") == eval_seed
-        and all(metrics.get(name, 1.0) == value for name, value in {**PAPER_DRAWS, **(draws or {})}.items())
+        and changed_draws(metrics) == changed_draws(draws or {})
         and metrics.get("model", {}).get("checkpoint_sha256") == sha256_file(run.last_ckpt)
     )
 

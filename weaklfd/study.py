@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from weaklfd.conditioning import PAPER_DRAWS, changed_draws
 from weaklfd.evaluation import read_metrics, write_atomic, write_json
 from weaklfd.schema import task_schema
 
@@ -301,8 +302,7 @@ def write_study(
         "scenes": first["scenes"],
         "composition_groups": first["composition_groups"],
         "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "spread": first.get("spread", 1.0),
-        "emphasis": first.get("emphasis", 1.0),
+        **{name: first.get(name, paper) for name, paper in PAPER_DRAWS.items()},
         "sampler": first.get("sampler"),
         "variants": {v: pool_runs(per_variant[v]) for v in order},
         "runs": paths,
@@ -316,7 +316,7 @@ def write_study(
         summary["figures"] = [str(p.relative_to(out)) for p in study_figures(task, summary, by_variant, data, out / "figures")]
     seeds = " ".join(str(s) for s in summary["seeds"])
     where = (f" --data {data}" if str(data) != "weak-label-lfd" else "") + (f" --recipes {recipes_dir}" if recipes_dir else "")
-    where += "".join(f" --{name} {summary[name]:g}" for name in ("spread", "emphasis") if summary[name] != 1.0)
+    where += "".join(f" --{name} {value:g}" for name, value in changed_draws(summary).items())
     summary["recipes"] = str(recipes_dir or "recipes")
     base = f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)}{where}"
     commands = [base, f"{base} --no-train   # tables and figures only"]

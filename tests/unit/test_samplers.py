@@ -152,3 +152,11 @@ def test_a_bad_emphasis_is_refused_in_one_line(bad):
 
     with pytest.raises(SamplerError, match="--emphasis must be a"):
         check_emphasis(bad, "--emphasis")
+
+
+def test_changed_draws_names_only_the_settings_that_are_not_the_paper_s():
+    from weaklfd.conditioning import PAPER_DRAWS, changed_draws
+
+    assert changed_draws({}) == {} and changed_draws(dict(PAPER_DRAWS)) == {}  # missing counts as the paper's
+    assert changed_draws({"num": 200, "emphasis": 1.5, "spread": 1.0}) == {"emphasis": 1.5}
+    assert list(changed_draws({"emphasis": 2.0, "spread": 0.5})) == ["spread", "emphasis"]  # PAPER_DRAWS' order

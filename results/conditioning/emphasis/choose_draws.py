@@ -32,8 +32,7 @@ OUT_OF_RANGE = 1.1
 
 
 @torch.no_grad()
-def score(module, scenes, num: int, spread: float, emphasis: float) -> dict:
-    labeler = make_labeler(module)
+def score(module, labeler, scenes, num: int, spread: float, emphasis: float) -> dict:
     single = single_label_scores(module, labeler, scenes, num, 0, spread=spread, emphasis=emphasis)
     comps = composition_scores(module, labeler, scenes, num, 0, sampler="product", spread=spread, emphasis=emphasis)
     groups = [module.schema.group_index(n) for n in COMPOSED_GROUPS[module.schema.task]]
@@ -61,11 +60,12 @@ def main() -> None:
     for ckpt in args.ckpts:
         module = load_module(ckpt)
         module.eval()
+        labeler = make_labeler(module)
         train = load_demos(args.data, module.schema, "train", module.channel_min, module.channel_max)
         scenes = held_out_scenes(train, module.schema)
         scenes = [scenes[k] for k in np.linspace(0, len(scenes) - 1, args.scenes).round().astype(int)]
         for spread, emphasis in itertools.product(SPREADS, EMPHASES):
-            rows.setdefault((spread, emphasis), []).append(score(module, scenes, args.num, spread, emphasis))
+            rows.setdefault((spread, emphasis), []).append(score(module, labeler, scenes, args.num, spread, emphasis))
             r = rows[(spread, emphasis)][-1]
             print(f"  {ckpt}: spread {spread:g} emphasis {emphasis:g}: single min {min(r['single'].values()):.2f}, "
                   f"composition min {min(r['composition'].values()):.2f}", flush=True)

@@ -10,6 +10,7 @@ Usage::
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -22,10 +23,12 @@ from torch.utils.data import DataLoader
 
 from datamodules.demos import DemoDataset, decode_split, split_by_demo
 from datamodules.normalization import ChannelNormalizer
+from datamodules.scene_transforms import PAN_CHANNEL, PanRotation
 from datamodules.transforms import GaussianNoise, LeftSlide, RandomChoice
 from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
-from weaklfd.schema import N_JOINTS, T_STEPS, TaskSchema, task_schema
+from weaklfd.robot.metadata import load_metadata
+from weaklfd.schema import METADATA_FILE, N_JOINTS, T_STEPS, TaskSchema, task_schema
 
 _HUB_ID = re.compile(r"^[A-Za-z0-9][\w.-]*/[\w.-]+$")
 
@@ -111,6 +114,10 @@ class WeakLabelDataModule(L.LightningDataModule):
         val_fraction: share of each label's demonstrations held out for validation.
         seed: seed of the split, the augmentations and the train shuffling.
         num_workers: DataLoader worker processes.
+        pan_rotation: largest turn (rad) of the scene augmentation
+            (:class:`~datamodules.scene_transforms.PanRotation`: the table, its objects and the arm
+            turned together about the shoulder-pan axis, the image warped to match), applied to the
+            augmented copies; 0 (the paper): off. Needs the dataset's ``robot.json`` (its camera).
         build_seed: seed of ``datamodules.build.build_dataset`` if the folder must be built.
     """
 
@@ -125,6 +132,7 @@ class WeakLabelDataModule(L.LightningDataModule):
         val_fraction: float = 0.1,
         seed: int = 0,
         num_workers: int = 0,
+        pan_rotation: float = 0.0,
         build_seed: int = 0,
     ) -> None:
         super().__init__()
@@ -134,6 +142,8 @@ class WeakLabelDataModule(L.LightningDataModule):
             raise ValueError(f"copies must be >= 1, got {copies}")
         if not 0 <= val_fraction < 1:
             raise ValueError(f"val_fraction must be in [0, 1), got {val_fraction}")
+        if not 0 <= pan_rotation < math.pi / 2:
+            raise ValueError(f"pan_rotation must be in [0, pi/2) rad, got {pan_rotation}")
         self.transform = RandomChoice([GaussianNoise(noise_std), LeftSlide(max_shift)])
         self._normalizer: ChannelNormalizer | None = None
         self._validated: Path | None = None
@@ -211,19 +221,31 @@ class WeakLabelDataModule(L.LightningDataModule):
         validate_dataset_dir(Path(path).expanduser(), task)
         return True
 
-    def _stats_file(self) -> Path:
+    def _stats_file(self, name: str = "stats.json") -> Path:
         task, local = self.hparams.task, self._local()
         if local is None:
             from huggingface_hub import hf_hub_download
 
             try:
-                return Path(hf_hub_download(self.hparams.path, f"{task}/stats.json", repo_type="dataset"))
+                return Path(hf_hub_download(self.hparams.path, f"{task}/{name}", repo_type="dataset"))
             except Exception as err:  # offline, unknown repo, no network: huggingface_hub raises many types
                 raise DatasetError(
                     f"{self.hparams.path}: no local folder of that name, and the Hub dataset repo of that name cannot be"
                     f" read ({type(err).__name__}); for a folder write ./{self.hparams.path}"
                 ) from None
-        return local / task / "stats.json"
+        return local / task / name
+
+    def _scene_transform(self) -> PanRotation | None:
+        """The :class:`PanRotation` of ``pan_rotation`` with the dataset's camera, or None when off."""
+        if self.hparams.pan_rotation == 0:
+            return None
+        path = self._stats_file(METADATA_FILE)
+        try:
+            meta = load_metadata(path)
+        except (FileNotFoundError, ValueError) as err:
+            raise DatasetError(f"pan_rotation needs the dataset's camera: {err}") from None
+        span = float(self._normalizer.maximum[PAN_CHANNEL] - self._normalizer.minimum[PAN_CHANNEL])
+        return PanRotation.from_metadata(meta, span, self.hparams.pan_rotation)
 
     def setup(self, stage: str | None = None) -> None:
         if self.train_set is not None:  # Lightning calls setup once per stage; decode once
@@ -258,7 +280,8 @@ class WeakLabelDataModule(L.LightningDataModule):
         fit_part = {k: v[train_rows] for k, v in train.items()}
         val_part = {k: v[val_rows] for k, v in train.items()}
         self.train_set = DemoDataset(
-            **fit_part, copies=self.hparams.copies, transform=self.transform, seed=self.hparams.seed
+            **fit_part, copies=self.hparams.copies, transform=self.transform, seed=self.hparams.seed,
+            scene_transform=self._scene_transform(),
         )
         self.val_set = DemoDataset(**val_part)
         if "test" in decoded:

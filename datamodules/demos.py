@@ -5,6 +5,7 @@ the Dataset that yields clean and augmented copies.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import datasets
 import numpy as np
@@ -14,6 +15,8 @@ from torch.utils.data import Dataset
 
 from datamodules.normalization import EFFORTS, POSITIONS, ChannelNormalizer
 from datamodules.transforms import TrajectoryTransform
+
+SceneTransform = Callable[[Tensor, Tensor, Tensor, torch.Generator], tuple[Tensor, Tensor, Tensor]]
 from weaklfd.schema import DEMO_ID, IMAGE, IMAGE_SIZE, LABELS, LANDMARKS, LENGTH, N_JOINTS, T_STEPS, TRAJECTORY, TaskSchema
 
 REQUIRED_COLUMNS = ("demo_id", "image", POSITIONS, EFFORTS, "length", "group", "label")  # never sim_*
@@ -69,6 +72,9 @@ class DemoDataset(Dataset):
         seed: base seed of the per-sample generators.
         landmarks: (N, n_objects, 2) segmented object centres in [-1, 1] (NaN where not found);
             None: all NaN (a model's scene loss then ignores them).
+        scene_transform: augmentation of the image, trajectory and landmarks together, applied to
+            copies 1..copies-1 after ``transform`` (e.g. :class:`~datamodules.scene_transforms.PanRotation`);
+            ``None``: the scene is left as recorded.
     """
 
     def __init__(
@@ -82,6 +88,7 @@ class DemoDataset(Dataset):
         transform: TrajectoryTransform | None = None,
         seed: int = 0,
         landmarks: Tensor | None = None,
+        scene_transform: SceneTransform | None = None,
     ) -> None:
         if copies < 1:
             raise ValueError(f"copies must be >= 1, got {copies}")
@@ -89,6 +96,7 @@ class DemoDataset(Dataset):
         self.images, self.trajectories, self.labels = images, trajectories, labels
         self.lengths, self.demo_ids = lengths, demo_ids
         self.copies, self.transform, self.seed = copies, transform, seed
+        self.scene_transform = scene_transform
 
     def __len__(self) -> int:
         return len(self.demo_ids) * self.copies
@@ -96,16 +104,21 @@ class DemoDataset(Dataset):
     def __getitem__(self, index: int) -> dict[str, Tensor]:
         demo, copy = divmod(index, self.copies)
         traj, length = self.trajectories[demo], int(self.lengths[demo])  # (T, 14)
-        if copy > 0 and self.transform is not None:
+        image, landmarks = self.images[demo], self.landmarks[demo]
+        if copy > 0 and (self.transform is not None or self.scene_transform is not None):
             state = np.random.SeedSequence([self.seed, index]).generate_state(1, np.uint64)[0]
-            traj, length = self.transform(traj, length, torch.Generator().manual_seed(int(state)))
+            generator = torch.Generator().manual_seed(int(state))
+            if self.transform is not None:
+                traj, length = self.transform(traj, length, generator)
+            if self.scene_transform is not None:
+                image, traj, landmarks = self.scene_transform(image, traj, landmarks, generator)
         return {
-            IMAGE: self.images[demo].float() / 255.0,  # (3, H, W) in [0, 1]
+            IMAGE: image.float() / 255.0,  # (3, H, W) in [0, 1]
             TRAJECTORY: traj.float(),  # (T, 14)
             LABELS: self.labels[demo],  # (G,)
             LENGTH: torch.tensor(length, dtype=torch.long),
             DEMO_ID: self.demo_ids[demo],
-            LANDMARKS: self.landmarks[demo],  # (n_objects, 2)
+            LANDMARKS: landmarks,  # (n_objects, 2)
         }
 
 

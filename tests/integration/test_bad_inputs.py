@@ -290,6 +290,7 @@ CASES = {
         "hyper-parameters do not fit the model"),
     "fit-run-folder-in-use": (_locked, "is in use by another process"),
     "fit-bad-trainer-value": (lambda c: c.fit("--trainer.max_epochs", "many"), "max_epochs"),
+    "fit-pan-rotation-negative": (lambda c: c.fit("--data.pan_rotation", "-0.1"), "pan_rotation must be in [0, pi/2)"),
     "fit-missing-config": (lambda c: ["fit", "--config", str(c.tmp / "none.yaml")], "none.yaml"),
     "fit-hub-id-not-a-folder": (lambda c: c.fit(data=Path("nobody-here/no-such-dataset")), "no local folder of that name"),
     "test-ckpt-other-task": (

@@ -98,7 +98,8 @@ class WeakLabelDataModule(L.LightningDataModule):
     """Weakly labelled demonstrations of one task: image, normalised trajectory, one label each.
 
     Train: ``copies`` samples per train demonstration (copy 0 clean, the others Gaussian noise OR a
-    left slide), fixed across epochs. The train/val split is by source demonstration, stratified by
+    left slide, and with ``pan_rotation`` the scene and arm turned about the shoulder-pan axis),
+    fixed across epochs. The train/val split is by source demonstration, stratified by
     label, so no demonstration has copies on both sides (the paper split the augmented samples,
     which leaks). Val: the clean val demonstrations only, once each, without augmentation.
     Test: the ``test`` split, clean.
@@ -243,7 +244,10 @@ class WeakLabelDataModule(L.LightningDataModule):
         try:
             meta = load_metadata(path)
         except (FileNotFoundError, ValueError) as err:
-            raise DatasetError(f"pan_rotation needs the dataset's camera: {err}") from None
+            raise DatasetError(
+                f"pan_rotation needs the dataset's camera: {err}; give the recordings a {METADATA_FILE}"
+                " (datamodules/RAW_LAYOUT.md) or pass --data.pan_rotation 0"
+            ) from None
         span = float(self._normalizer.maximum[PAN_CHANNEL] - self._normalizer.minimum[PAN_CHANNEL])
         return PanRotation.from_metadata(meta, span, self.hparams.pan_rotation)
 

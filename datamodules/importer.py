@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from datamodules.build import check_target, staged_folder, write_folder
+from weaklfd.robot.metadata import imported_metadata
 from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
@@ -200,7 +201,11 @@ def import_recordings(
     for split, columns in splits.items():
         if columns["demo_id"]:
             validate_columns(columns, schema, where=f"{raw} ({split})")
+    try:
+        meta = imported_metadata(raw)  # RAW_DIR/robot.json, optional
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
     with staged_folder(out, overwrite) as tmp:
-        write_folder(tmp, {task: splits}, source="imported", seed=None)
+        write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
         validate_dataset_dir(tmp)
     return out

@@ -157,3 +157,22 @@ def test_agreement_of_imported_recordings_judges_only_their_weak_labels(raw, tmp
     assert out["groups"]["depth"]["share"] is None
     assert (out["labels"]["soft"]["rows"], out["labels"]["left"]["rows"], out["labels"]["right"]["rows"]) == (1, 1, 1)
     assert all(v == {"share": None, "rows": 0} for v in out["compositions"].values())  # no recording knows all three
+
+
+def test_a_raw_robot_json_travels_into_the_dataset_and_a_broken_one_is_refused(raw, tmp_path):
+    import json
+
+    from weaklfd.robot.camera import Kinect2Camera
+    from weaklfd.robot.kinematics import PR2Arm
+    from weaklfd.robot.metadata import load_metadata, robot_metadata
+
+    assert not (import_recordings(raw, "dabbing", tmp_path / "plain") / "dabbing" / "robot.json").exists()
+    meta = robot_metadata(Kinect2Camera(head_tilt=1.1), PR2Arm(), sampling_rate_hz=10.0, table_z_m=0.72)
+    (raw / "robot.json").write_text(json.dumps(meta))
+    out = import_recordings(raw, "dabbing", tmp_path / "with-camera")
+    got = load_metadata(out, "dabbing")
+    assert got["source"] == "imported" and got["table_z_m"] == 0.72 and got["camera"] == json.loads(json.dumps(meta["camera"]))
+    (raw / "robot.json").write_text("{broken")
+    with pytest.raises(DatasetError, match="robot.json"):
+        import_recordings(raw, "dabbing", tmp_path / "broken")
+    assert not (tmp_path / "broken").exists()

@@ -101,3 +101,26 @@ def test_missing_camera_metadata_is_one_dataset_error(dataset_dir, tmp_path):
     dm = WeakLabelDataModule(str(copy), copies=2, pan_rotation=0.1)
     with pytest.raises((DatasetError, ValueError), match="robot.json"):
         dm.setup()
+
+
+def test_why_efforts_stay_the_arm_torques_do_not_depend_on_the_pan():
+    from weaklfd.robot.kinematics import PR2Arm
+
+    arm = PR2Arm()
+    q = torch.tensor([[-0.5, 0.3, -1.2, -1.0, 0.4, -0.8, 0.2], [-0.2, 0.6, -1.5, -0.7, 1.0, -0.4, -0.3]], dtype=torch.float64)
+    turned = q.clone()
+    turned[:, 0] += 0.1
+    push = torch.tensor([[0.0, 0.0, -20.0]], dtype=torch.float64).expand(2, 3)  # a press on the table: vertical
+    for torques in (arm.gravity_torques, arm.counterbalance_torques, lambda x: arm.contact_torques(x, push)):
+        torch.testing.assert_close(torques(turned), torques(q), atol=1e-9, rtol=0)
+
+
+def test_a_dataset_without_camera_metadata_is_told_how_to_go_on(dataset_dir, tmp_path):
+    import shutil
+
+    copy = tmp_path / "data"
+    shutil.copytree(dataset_dir, copy)
+    (copy / "dabbing" / "robot.json").unlink()
+    WeakLabelDataModule(str(copy), copies=2).setup()  # without the augmentation it trains as before
+    with pytest.raises(DatasetError, match=r"pass --data.pan_rotation 0"):
+        WeakLabelDataModule(str(copy), copies=2, pan_rotation=0.1).setup()

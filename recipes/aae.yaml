@@ -25,3 +25,4 @@ data:
   task: dabbing
   batch_size: 8
   copies: 10
+  pan_rotation: 0.1  # paper: none; augmented copies turn scene and arm about the shoulder pan (README: the dab follows the cube)

@@ -72,19 +72,23 @@ PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")
 DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features"}
+DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": set()}  # the scene augmentation: measured on dabbing only
 
 
 @pytest.mark.parametrize("recipe", DEFAULTS, ids=lambda p: str(p.relative_to(RECIPES)))
 def test_default_recipes_differ_from_the_paper_only_where_they_say_why(recipe: Path):
     paper = RECIPES / "paper" / recipe.relative_to(RECIPES)
     cfg, ref = yaml.safe_load(recipe.read_text()), yaml.safe_load(paper.read_text())
-    assert {k: v for k, v in cfg["data"].items()} == ref["data"] and cfg["seed_everything"] == ref["seed_everything"]
+    data_changed = {k for k in set(cfg["data"]) | set(ref["data"]) if cfg["data"].get(k) != ref["data"].get(k)}
+    assert data_changed <= DATA_DEVIATIONS[cfg["data"]["task"]], data_changed
+    assert cfg["seed_everything"] == ref["seed_everything"]
     changed = {k for k in set(cfg["model"]) | set(ref["model"]) if cfg["model"].get(k) != ref["model"].get(k) and k != "regularizer"}
     assert changed <= DEVIATIONS, changed
     assert cfg["model"]["regularizer"]["class_path"] == ref["model"]["regularizer"]["class_path"]
     assert (cfg["model"]["gamma"] > 0) == recipe.stem.endswith("_weak")
     lines = {ln.split(":")[0].strip(): ln for ln in recipe.read_text().splitlines() if ln.startswith("  ") and ":" in ln}
     assert all("#" in lines[k] for k in changed if k != "gamma" or recipe.stem.endswith("_weak")), "each deviation says why"
+    assert all("#" in lines[k] for k in data_changed), "each deviation says why"
 
 
 @pytest.mark.parametrize("recipe", PAPER, ids=lambda p: str(p.relative_to(RECIPES)))
@@ -99,5 +103,6 @@ def test_recipes_keep_the_paper_settings(recipe: Path):
     assert model["regularizer"]["class_path"] == f"weaklfd.nn.{family}"
     assert cfg["data"]["task"] == ("pouring" if recipe.parent.name == "pouring" else "dabbing")
     assert not (DEVIATIONS - {"beta", "gamma"}) & set(model)  # the paper's architecture and loss: none of our knobs
+    assert not set().union(*DATA_DEVIATIONS.values()) & set(cfg["data"])  # nor our augmentation
     # sizes that come from the data are linked, never written in a recipe
     assert not {"group_sizes", "group_axes", "trajectory_shape", "task"} & set(model)

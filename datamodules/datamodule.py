@@ -222,7 +222,8 @@ class WeakLabelDataModule(L.LightningDataModule):
         validate_dataset_dir(Path(path).expanduser(), task)
         return True
 
-    def _stats_file(self, name: str = "stats.json") -> Path:
+    def _task_file(self, name: str) -> Path:
+        """``<task>/<name>`` of the dataset: in the local folder, or downloaded from the Hub."""
         task, local = self.hparams.task, self._local()
         if local is None:
             from huggingface_hub import hf_hub_download
@@ -240,7 +241,7 @@ class WeakLabelDataModule(L.LightningDataModule):
         """The :class:`PanRotation` of ``pan_rotation`` with the dataset's camera, or None when off."""
         if self.hparams.pan_rotation == 0:
             return None
-        path = self._stats_file(METADATA_FILE)
+        path = self._task_file(METADATA_FILE)
         try:
             meta = load_metadata(path)
         except (FileNotFoundError, ValueError) as err:
@@ -258,7 +259,7 @@ class WeakLabelDataModule(L.LightningDataModule):
         if local is not None and not local.exists():
             raise DatasetError(f"dataset folder {local} does not exist; call prepare_data() to build it")
         self.validate()
-        stats = self._stats_file()
+        stats = self._task_file("stats.json")
         if not stats.exists():
             raise DatasetError(f"normalisation stats {stats} not found; is {task!r} built in this folder?")
         self._normalizer = ChannelNormalizer.from_stats_file(stats)

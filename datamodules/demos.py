@@ -15,10 +15,10 @@ from torch.utils.data import Dataset
 
 from datamodules.normalization import EFFORTS, POSITIONS, ChannelNormalizer
 from datamodules.transforms import TrajectoryTransform
-
-SceneTransform = Callable[[Tensor, Tensor, Tensor, torch.Generator], tuple[Tensor, Tensor, Tensor]]
 from weaklfd.schema import DEMO_ID, IMAGE, IMAGE_SIZE, LABELS, LANDMARKS, LENGTH, N_JOINTS, T_STEPS, TRAJECTORY, TaskSchema
 
+# (image uint8 (3, H, W), trajectory (T, C), landmarks (n, 2), generator) -> the same three, turned or moved
+SceneTransform = Callable[[Tensor, Tensor, Tensor, torch.Generator], tuple[Tensor, Tensor, Tensor]]
 REQUIRED_COLUMNS = ("demo_id", "image", POSITIONS, EFFORTS, "length", "group", "label")  # never sim_*
 
 

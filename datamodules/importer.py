@@ -27,9 +27,9 @@ import cv2
 import numpy as np
 
 from datamodules.build import check_target, staged_folder, write_folder
-from weaklfd.robot.metadata import imported_metadata
 from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
+from weaklfd.robot.metadata import imported_metadata
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -241,10 +241,9 @@ class WeakLabelDataModule(L.LightningDataModule):
         """The :class:`PanRotation` of ``pan_rotation`` with the dataset's camera, or None when off."""
         if self.hparams.pan_rotation == 0:
             return None
-        path = self._task_file(METADATA_FILE)
         try:
-            meta = load_metadata(path)
-        except (FileNotFoundError, ValueError) as err:
+            meta = load_metadata(self._task_file(METADATA_FILE))
+        except (DatasetError, FileNotFoundError, ValueError) as err:  # DatasetError: a Hub repo without the file
             raise DatasetError(
                 f"pan_rotation needs the dataset's camera: {err}; give the recordings a {METADATA_FILE}"
                 " (datamodules/RAW_LAYOUT.md) or pass --data.pan_rotation 0"

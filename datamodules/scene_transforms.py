@@ -39,6 +39,16 @@ PAN_CHANNEL = 0  # r_shoulder_pan_joint, the first joint of the chain and the fi
 PAN_LINK = "r_shoulder_pan_link"
 
 
+def landmark_pixels(landmarks: Tensor, width: int, height: int) -> Tensor:
+    """(n, 2) float64 pixels (u, v) of landmarks given in [-1, 1] (-1 the first pixel, 1 the last)."""
+    return (landmarks.double() + 1) / 2 * torch.tensor([width - 1.0, height - 1.0], dtype=torch.float64)
+
+
+def pixel_landmarks(pixels: Tensor, width: int, height: int) -> Tensor:
+    """The inverse of :func:`landmark_pixels`."""
+    return pixels.double() / torch.tensor([width - 1.0, height - 1.0], dtype=torch.float64) * 2 - 1
+
+
 def plane_rotation(center_xy: tuple[float, float], angle: float) -> np.ndarray:
     """(3, 3) map of the plane's homogeneous (x, y, 1): turn by ``angle`` (rad, about +z) about ``center_xy``."""
     c, s = math.cos(angle), math.sin(angle)
@@ -102,16 +112,15 @@ class PanRotation:
         _, h, w = image.shape
         warped = cv2.warpPerspective(image.permute(1, 2, 0).numpy(), hmat, (w, h), flags=cv2.INTER_LINEAR,
                                      borderMode=cv2.BORDER_REPLICATE)
-        size = np.array([w - 1.0, h - 1.0])
-        px = (landmarks.double().numpy() + 1) / 2 * size  # (n, 2)
+        px = landmark_pixels(landmarks, w, h).numpy()  # (n, 2)
         moved = np.c_[px, np.ones(len(px))] @ hmat.T
-        moved = moved[:, :2] / moved[:, 2:]
+        moved = torch.from_numpy(moved[:, :2] / moved[:, 2:])
         out = trajectory.clone()
         out[:, PAN_CHANNEL] += 2.0 * angle / self.pan_span
         return (
             torch.from_numpy(np.ascontiguousarray(warped)).permute(2, 0, 1).contiguous(),
             out,
-            torch.from_numpy(moved / size * 2 - 1).to(landmarks.dtype),
+            pixel_landmarks(moved, w, h).to(landmarks.dtype),
         )
 
     def __call__(self, image: Tensor, trajectory: Tensor, landmarks: Tensor,

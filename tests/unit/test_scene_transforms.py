@@ -99,7 +99,7 @@ def test_missing_camera_metadata_is_one_dataset_error(dataset_dir, tmp_path):
     shutil.copytree(dataset_dir, copy)
     (copy / "dabbing" / "robot.json").write_text("{not json")
     dm = WeakLabelDataModule(str(copy), copies=2, pan_rotation=0.1)
-    with pytest.raises((DatasetError, ValueError), match="robot.json"):
+    with pytest.raises(DatasetError, match="robot.json"):
         dm.setup()
 
 
@@ -124,3 +124,15 @@ def test_a_dataset_without_camera_metadata_is_told_how_to_go_on(dataset_dir, tmp
     WeakLabelDataModule(str(copy), copies=2).setup()  # without the augmentation it trains as before
     with pytest.raises(DatasetError, match=r"pass --data.pan_rotation 0"):
         WeakLabelDataModule(str(copy), copies=2, pan_rotation=0.1).setup()
+
+
+def test_a_hub_dataset_without_camera_metadata_is_told_how_to_go_on(monkeypatch):
+    import huggingface_hub
+
+    def no_such_file(repo_id, filename, **kwargs):
+        raise huggingface_hub.errors.EntryNotFoundError(f"{filename} is not in {repo_id}")
+
+    monkeypatch.setattr(huggingface_hub, "hf_hub_download", no_such_file)
+    dm = WeakLabelDataModule("someone/weak-label-lfd", copies=2, pan_rotation=0.1)
+    with pytest.raises(DatasetError, match=r"camera: .*someone/weak-label-lfd.*pass --data.pan_rotation 0"):
+        dm._scene_transform()

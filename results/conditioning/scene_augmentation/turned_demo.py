@@ -15,10 +15,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import torch  # noqa: E402
 
 from datamodules.datamodule import WeakLabelDataModule  # noqa: E402
-from datamodules.scene_transforms import PAN_CHANNEL, PanRotation  # noqa: E402
+from datamodules.scene_transforms import PAN_CHANNEL, PanRotation, landmark_pixels  # noqa: E402
 from weaklfd.robot.metadata import arm_from_metadata, camera_from_metadata, load_metadata  # noqa: E402
 
 ANGLES = (-0.1, 0.0, 0.1)
@@ -44,7 +43,7 @@ def main() -> None:
         tool = arm.tool_position(dm.denormalize(traj)[0].double())  # (T, 3)
         uv, _ = camera.project(tool)
         dab = int(tool[:, 2].argmin())
-        cube = (landmarks[0] + 1) / 2 * (torch.tensor([image.shape[2], image.shape[1]]) - 1)
+        cube = landmark_pixels(landmarks[:1], image.shape[2], image.shape[1])[0]
         ax.imshow(image.permute(1, 2, 0).numpy())
         ax.plot(uv[:, 0], uv[:, 1], color="white", lw=0.8, label="tool path")
         ax.scatter([uv[dab, 0]], [uv[dab, 1]], color="yellow", edgecolor="black", s=40, zorder=3, label="dab")

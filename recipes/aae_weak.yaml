@@ -15,7 +15,7 @@ model:
   gamma: 300.0  # paper 10 (weak variants): too weak against the summed MSE to put each concept on its axis
   image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
   scene_weight: 100.0  # auxiliary: i predicts the segmented object positions (paper: none; i was constant)
-  position_adversary: 300.0  # c must not predict the object positions (paper: none)
+  position_adversary: 0.0  # paper: none; AAE-weak follows the scene only without it (3 seeds, README); VAE and GS keep 300
   decoder_width: 64  # paper 20
   time_features: 6  # Fourier features of time into the decoder (paper: none)
   lr: 0.001

@@ -231,12 +231,39 @@ def dci(
     return {"disentanglement": d, "completeness": c, "informativeness": test_acc}
 
 
+def aligned_information(
+    codes: np.ndarray, factors: np.ndarray, axes: list[int], num_bins: int = NUM_BINS, permutations: int = 100, seed: int = 0
+) -> np.ndarray:
+    """(K, K) MI*(c_a; v_j) of the axis tied to factor k (a = ``axes[k]``) with every factor j, where
+    MI* is the mutual information minus its mean over ``permutations`` shuffles of the factor (its
+    value by chance), floored at 0 (``permutations`` 0: the plug-in estimate, uncorrected).
+
+    Example:
+        >>> rng = np.random.default_rng(0)
+        >>> f = rng.integers(0, 2, size=(1000, 2)).astype(float)
+        >>> (aligned_information(np.c_[f[:, 0], f[:, 1]], f, [0, 1]) > 0.5).astype(int)
+        array([[1, 0],
+               [0, 1]])
+    """
+    codes_d = histogram_discretize(_as_2d(codes, "codes"), num_bins)
+    factors_d = discrete_factors(factors, num_bins)
+    if len(axes) != factors_d.shape[1] or any(not 0 <= a < codes_d.shape[1] for a in axes):
+        raise ValueError(f"axes {list(axes)} must name one code axis (of {codes_d.shape[1]}) per factor ({factors_d.shape[1]})")
+    codes_d = codes_d[:, list(axes)]  # (N, K): only the aligned axes are needed
+    m = mutual_information(codes_d, factors_d)  # (K, K): aligned axis of factor k x factor j
+    if permutations > 0:
+        rng = np.random.default_rng(seed)
+        chance = np.mean([mutual_information(codes_d, factors_d[rng.permutation(len(factors_d))]) for _ in range(permutations)], axis=0)
+        m = np.clip(m - chance, 0.0, None)
+    return m
+
+
 def axis_purity(
     codes: np.ndarray, factors: np.ndarray, axes: list[int], num_bins: int = NUM_BINS, permutations: int = 100, seed: int = 0
 ) -> np.ndarray:
     """(K,) for factor k, MI*(c_a; v_k) / sum_j MI*(c_a; v_j) with a = ``axes[k]``, the axis tied to it,
     where MI* is the mutual information minus its mean over ``permutations`` shuffles of the factor
-    (its value by chance), floored at 0.
+    (its value by chance), floored at 0 (:func:`aligned_information`).
 
     1 means the aligned axis carries information about its own factor only; 1/K that it is as
     informative about every factor. NaN where the axis carries no information beyond chance.
@@ -255,16 +282,7 @@ def axis_purity(
         >>> axis_purity(np.c_[f[:, 0], f[:, 0] + f[:, 1]], f, [0, 1]).round(2)
         array([1. , 0.5])
     """
-    codes_d = histogram_discretize(_as_2d(codes, "codes"), num_bins)
-    factors_d = discrete_factors(factors, num_bins)
-    if len(axes) != factors_d.shape[1] or any(not 0 <= a < codes_d.shape[1] for a in axes):
-        raise ValueError(f"axes {list(axes)} must name one code axis (of {codes_d.shape[1]}) per factor ({factors_d.shape[1]})")
-    codes_d = codes_d[:, list(axes)]  # (N, K): only the aligned axes are needed
-    m = mutual_information(codes_d, factors_d)  # (K, K): aligned axis of factor k x factor j
-    if permutations > 0:
-        rng = np.random.default_rng(seed)
-        chance = np.mean([mutual_information(codes_d, factors_d[rng.permutation(len(factors_d))]) for _ in range(permutations)], axis=0)
-        m = np.clip(m - chance, 0.0, None)
+    m = aligned_information(codes, factors, axes, num_bins, permutations, seed)
     out = np.full(len(axes), np.nan)
     for k in range(len(axes)):
         total = m[k].sum()

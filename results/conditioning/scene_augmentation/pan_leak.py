@@ -4,7 +4,7 @@ turned by data.pan_rotation's transform.
 
 Printed per checkpoint, over the train and test demonstrations of ``--data``:
 - the chance-corrected mutual information of each group's aligned axis with every group's true label
-  (the rows of weaklfd's axis purity, which is the diagonal over the row sum);
+  (``aligned_information``, whose diagonal over the row sum is weaklfd's axis purity);
 - for each axis, the mean absolute change of the posterior mean when every demonstration is turned
   by -/+ ``--angle`` rad (image and pan channel together, as in training), in units of that axis's
   std across the demonstrations. An augmentation the posterior is invariant to moves nothing.
@@ -17,6 +17,7 @@ SIMULATED data.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 import torch
@@ -24,18 +25,8 @@ import torch
 from datamodules.scene_transforms import PAN_CHANNEL, PanRotation
 from weaklfd.checkpoint import load_module
 from weaklfd.evaluation import load_demos, posterior_codes
-from weaklfd.metrics.disentanglement import NUM_BINS, discrete_factors, histogram_discretize, mutual_information
+from weaklfd.metrics.disentanglement import aligned_information
 from weaklfd.robot.metadata import load_metadata
-
-
-def information_rows(codes: np.ndarray, factors: np.ndarray, axes: list[int], permutations: int = 100) -> np.ndarray:
-    """(K, K) MI of axis ``axes[k]`` with factor j, minus its mean over label shuffles, floored at 0."""
-    c = histogram_discretize(codes, NUM_BINS)[:, axes]
-    f = discrete_factors(factors, NUM_BINS)
-    m = mutual_information(c, f)
-    rng = np.random.default_rng(0)
-    chance = np.mean([mutual_information(c, f[rng.permutation(len(f))]) for _ in range(permutations)], axis=0)
-    return np.clip(m - chance, 0.0, None)
 
 
 @torch.no_grad()
@@ -45,7 +36,7 @@ def turned_codes(module, demos, turn: PanRotation, angle: float, seed: int = 0) 
         image, t, _ = turn.apply(torch.from_numpy(raw).permute(2, 0, 1), traj, torch.zeros(1, 2), angle)
         images.append(image.float() / 255.0)
         trajectories.append(t)
-    turned = type(demos)(torch.stack(images), torch.stack(trajectories), demos.true_labels, demos.scene_ids, demos.raw_images)
+    turned = dataclasses.replace(demos, images=torch.stack(images), trajectories=torch.stack(trajectories))
     return posterior_codes(module, turned, seed)
 
 
@@ -65,7 +56,7 @@ def main() -> None:
         splits = [load_demos(args.data, schema, s, module.channel_min, module.channel_max) for s in ("train", "test")]
         codes = torch.cat([posterior_codes(module, d) for d in splits]).numpy()
         factors = np.concatenate([d.true_labels for d in splits])
-        rows = information_rows(codes, factors, axes)
+        rows = aligned_information(codes, factors, axes)
         print(f"\n{ckpt}")
         print("MI (nats) of aligned axis x true label: " + " ".join(f"{n:>8}" for n in names) + " | purity")
         for k, name in enumerate(names):

@@ -5,7 +5,8 @@ The outputs of one call, all in ``out_dir``:
 - ``trajectories.npz``: ``positions`` (N, T, 7) rad, ``efforts`` (N, T, 7) N m, ``normalized``
   (N, T, 14), ``latents`` (N, Z), ``time_from_start`` (T,) s, ``joint_names``;
 - ``trajectories.json``: what a joint-trajectory controller replays (ROS JointTrajectory-like: joint
-  names, and per trajectory the points' positions, efforts and time from start);
+  names, and per trajectory the points' positions, efforts and time from start; ``heuristics``: how
+  many trajectories the paper's heuristics judge to match the specification, and each one's mismatches);
 - ``trajectories.png``: the scene with the projected tool paths, and the joint rows.
 """
 
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import Counter
 from pathlib import Path
 
 import cv2
@@ -58,10 +60,15 @@ def generate_files(
     sampler: str | None = None,
     spread: float = 1.0,
     emphasis: float = 1.0,
-) -> dict[str, Path]:
+) -> tuple[dict[str, Path], list[tuple[bool, str]] | None]:
     """Load a model, read the scene and the specification, generate ``num`` trajectories, write them.
 
     Everything is checked before anything is written.
+
+    Returns:
+        the written files by kind (``npz``, ``json``, ``png``), and the heuristics' verdict per
+        trajectory (does it match the specification, and the mismatching groups, as
+        :func:`weaklfd.evaluation.judge`); None where the scene shows no landmark to judge by.
 
     Args:
         ckpt: a weaklfd checkpoint.
@@ -122,13 +129,15 @@ def generate_files(
             for pos, eff in zip(positions, efforts)
         ],
     }
-    title = f"{module.schema.task}: \"{spec}\" -> " + ", ".join(f"{g}={l}" for g, l in words.items()) + f" ({num} samples{draws_note(record)})"
     try:  # the heuristics need the landmark in the image; a scene without one is drawn unmarked
         from weaklfd.evaluation import judge
 
         verdicts = judge(module, image, out["positions"], out["efforts"], indices) if indices else None
     except ValueError:
         verdicts = None
+    if verdicts is not None:
+        record["heuristics"] = {"matched": sum(ok for ok, _ in verdicts), "of": len(verdicts), "mismatches": [note for _, note in verdicts]}
+    title = f"{module.schema.task}: \"{spec}\" -> " + ", ".join(f"{g}={l}" for g, l in words.items()) + f" ({num} samples{draws_note(record)})"
     try:
         with atomic_files(list(paths.values())) as (npz, js, png):  # all three files or none
             np.savez(npz, **arrays, time_from_start=time_s, joint_names=np.array(JOINT_NAMES))
@@ -142,7 +151,19 @@ def generate_files(
         if created:
             _remove_if_empty(out_dir)
         raise
-    return paths
+    return paths, verdicts
+
+
+def verdict_line(verdicts: list[tuple[bool, str]]) -> str:
+    """One line of what the heuristics judged: how many trajectories match, and how often each mismatch occurs.
+
+    Example:
+        >>> verdict_line([(True, ""), (False, "force=soft"), (False, "force=soft, speed=fast")])
+        'heuristics: 1/3 match the specification; judged otherwise: force=soft 2, speed=fast 1'
+    """
+    counts = Counter(part for ok, note in verdicts if not ok for part in note.split(", ") if part)
+    line = f"heuristics: {sum(ok for ok, _ in verdicts)}/{len(verdicts)} match the specification"
+    return line + ("; judged otherwise: " + ", ".join(f"{k} {n}" for k, n in counts.most_common()) if counts else "")
 
 
 def _remove_if_empty(folder: Path) -> None:

@@ -65,7 +65,7 @@ def scene_png(tmp_path, dataset_dir):
     return path
 
 
-def test_generate_writes_npz_json_and_png(tmp_path, smoke_ckpt, scene_png):
+def test_generate_writes_npz_json_and_png(tmp_path, smoke_ckpt, scene_png, capsys):
     out = tmp_path / "gen"
     args = ["generate", "--ckpt", str(smoke_ckpt), "--image", str(scene_png), "--num", "3", "--out", str(out)]
     assert main(args + ["--spec", "press hard and slowly left of the cube"]) == 0
@@ -76,6 +76,18 @@ def test_generate_writes_npz_json_and_png(tmp_path, smoke_ckpt, scene_png):
     assert len(record["trajectories"]) == 3 and len(record["trajectories"][0]["points"]) == 240
     assert record["joint_names"][1] == "r_shoulder_lift_joint"
     assert cv2.imread(str(out / "trajectories.png")).shape == (600, 1600, 3)
+    judged = record["heuristics"]  # the heuristics' verdict, in the record and on the console
+    assert judged["of"] == 3 and len(judged["mismatches"]) == 3
+    assert judged["matched"] == sum(note == "" for note in judged["mismatches"])
+    assert f"heuristics: {judged['matched']}/3 match the specification" in capsys.readouterr().out
+
+
+def test_verdict_line_counts_each_mismatch():
+    from weaklfd.generation import verdict_line
+
+    verdicts = [(True, ""), (False, "force=soft"), (False, "force=soft, speed=fast")]
+    assert verdict_line(verdicts) == "heuristics: 1/3 match the specification; judged otherwise: force=soft 2, speed=fast 1"
+    assert verdict_line([(True, "")] * 2) == "heuristics: 2/2 match the specification"
 
 
 @pytest.mark.parametrize(

@@ -31,11 +31,13 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from weaklfd.generation import generate_files
+    from weaklfd.generation import generate_files, verdict_line
 
-    paths = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread,
+    paths, verdicts = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread,
                            emphasis=args.emphasis)
     console = Console()
     for kind, path in paths.items():
         console.print(f"wrote {kind}: {path}")
+    if verdicts is not None:  # the paper's appendix-B heuristics, as the evaluation judges
+        console.print(verdict_line(verdicts), highlight=False, soft_wrap=True)
     return 0

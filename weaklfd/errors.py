@@ -9,3 +9,7 @@ class WeakLFDError(Exception):
 
 class DatasetError(WeakLFDError, ValueError):
     """A dataset folder, its rows or the raw recordings it is built from are malformed."""
+
+
+class TrainingDiverged(WeakLFDError, ArithmeticError):
+    """A training step's loss, or the weights at an epoch's end, stopped being finite."""

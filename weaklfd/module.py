@@ -34,6 +34,7 @@ import numpy as np
 import torch
 
 from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_product, sample_single
+from weaklfd.errors import TrainingDiverged
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.nn.heads import masked_cross_entropy
@@ -292,14 +293,25 @@ class WeakLabelModule(L.LightningModule):
         if means:
             self.log_dict(means, prog_bar=False, on_epoch=True, on_step=False)
 
+    def _check_finite(self, loss: torch.Tensor, what: str = "loss") -> None:
+        """Stop a diverged fit at once rather than train on NaN (a GS-weak fit once ran 46 epochs on
+        NaN, and its last.ckpt was NaN): the checkpoints keep the last finite epoch."""
+        if not bool(torch.isfinite(loss)):
+            raise TrainingDiverged(
+                f"training diverged: the {what} is {float(loss.detach())} at epoch {self.current_epoch}, step {self.global_step}; "
+                "the checkpoints hold the last finite epoch (lower --model.lr, or try another seed)"
+            )
+
     def training_step(self, batch: dict, batch_idx: int):
         loss, logs = self._losses(batch, "train", batch_idx)
+        self._check_finite(loss)
         if self.regularizer.adversarial:
             opt_ae, opt_disc = self.optimizers()
             opt_ae.zero_grad()
             self.manual_backward(loss)
             opt_ae.step()
             disc_loss, disc_acc = self.regularizer.discriminator_loss(logs["_c"], self._noise("disc", batch_idx))
+            self._check_finite(disc_loss, "discriminator loss")
             opt_disc.zero_grad()
             self.manual_backward(disc_loss)
             opt_disc.step()
@@ -325,6 +337,10 @@ class WeakLabelModule(L.LightningModule):
         metric.reset()
 
     def on_train_epoch_end(self) -> None:
+        # before the checkpoint callbacks (Lightning runs them after this hook): no NaN weights in last.ckpt
+        bad = next((name for name, p in self.named_parameters() if not bool(torch.isfinite(p).all())), None)
+        if bad is not None:
+            raise TrainingDiverged(f"training diverged: {bad} is not finite at the end of epoch {self.current_epoch}; the checkpoints hold the last finite epoch")
         self._log_epoch_means("train")
         self._log_accuracy("train")
 

@@ -78,6 +78,39 @@ def test_aae_steps_both_optimisers(datamodule):
     }
 
 
+@pytest.mark.parametrize("regularizer", [GaussianKL, AdversarialUniform])
+def test_a_diverged_step_stops_the_fit_with_one_clear_error(regularizer):
+    from weaklfd.errors import TrainingDiverged
+
+    module = WeakLabelModule(regularizer=regularizer())
+    module.optimizers = lambda: (torch.optim.SGD(module.parameters(), lr=0.0),) * 2  # not attached to a Trainer
+    batch = _batch()
+    batch[TRAJECTORY][0, 5, 3] = float("nan")
+    with pytest.raises(TrainingDiverged, match="training diverged: the loss is nan at epoch 0, step 0"):
+        module.training_step(batch, 0)
+
+
+def test_nan_weights_are_caught_before_the_epoch_is_checkpointed(datamodule, tmp_path):
+    """The module's epoch-end hook runs before ModelCheckpoint's, so last.ckpt keeps the last finite epoch."""
+    from weaklfd.errors import TrainingDiverged
+
+    class PoisonAtSecondEpoch(L.Callback):  # after epoch 1's last step: its loss was finite, its weights are not
+        def on_train_batch_end(self, trainer, module, outputs, batch, batch_idx):
+            if trainer.current_epoch == 1:
+                with torch.no_grad():
+                    next(module.decoder.parameters()).fill_(float("nan"))
+
+    ckpt = L.pytorch.callbacks.ModelCheckpoint(dirpath=tmp_path, filename="last", save_on_train_epoch_end=True)
+    trainer = L.Trainer(max_epochs=3, limit_train_batches=1, limit_val_batches=0, logger=False, enable_progress_bar=False,
+                        enable_model_summary=False, accelerator="cpu", callbacks=[PoisonAtSecondEpoch(), ckpt])
+    module = WeakLabelModule()
+    with pytest.raises(TrainingDiverged, match="not finite at the end of epoch 1"):
+        trainer.fit(module, datamodule=datamodule)
+    saved = torch.load(tmp_path / "last.ckpt", weights_only=False)
+    assert saved["epoch"] == 0
+    assert all(torch.isfinite(v).all() for v in saved["state_dict"].values() if v.is_floating_point())
+
+
 @pytest.mark.parametrize("regularizer", [GaussianKL, AdversarialUniform, GumbelSoftmaxGroups])
 def test_every_family_trains_and_generates(datamodule, regularizer):
     module = WeakLabelModule(regularizer=regularizer())

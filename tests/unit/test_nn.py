@@ -108,6 +108,30 @@ def test_gumbel_axes_carry_group_codes_and_kl_is_zero_for_uniform_logits():
     assert set(prior[:, :5].flatten().tolist()) <= {-1.0, 1.0}
 
 
+def test_gumbel_group_axes_logvar_cannot_overflow_the_kl():
+    """The categorical axes' logvar only feeds the logits; past exp's float32 range (a GS-weak fit
+    reached it at epoch 54) inf x 0 made the masked KL, and every gradient, NaN."""
+    reg = GumbelSoftmaxGroups()
+    reg.build(8, SIZES, AXES)
+    mean = torch.zeros(4, 8, requires_grad=True)
+    logvar = torch.zeros(4, 8)
+    logvar[:, :5] = 200.0  # exp(200) overflows float32
+    logvar.requires_grad_(True)
+    c, kl, _ = reg.sample(mean, logvar, 0, torch.Generator().manual_seed(0))
+    assert torch.isfinite(c).all() and torch.isfinite(kl)
+    (kl + c.sum()).backward()
+    assert torch.isfinite(mean.grad).all() and torch.isfinite(logvar.grad).all()
+    assert torch.isfinite(reg.posterior(mean.detach(), logvar.detach(), 3, 0, torch.Generator().manual_seed(0))).all()
+    # finite inputs: the same KL as the Gaussian KL of the continuous axes alone
+    small = torch.randn(4, 8)
+    _, kl_small, _ = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))
+    torch.nn.init.zeros_(reg.to_logits.weight)
+    torch.nn.init.zeros_(reg.to_logits.bias)
+    _, kl_uniform, _ = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))
+    expected = 0.5 * (small[:, 5:].exp() - small[:, 5:] - 1.0).sum(-1).mean()
+    assert torch.allclose(kl_uniform, expected, atol=1e-6)
+
+
 def test_keypoint_encoder_finds_a_red_square():
     from weaklfd.nn.keypoints import SpatialSoftmax
 

@@ -206,10 +206,18 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         hard = nn.functional.one_hot(soft.argmax(-1), soft.shape[-1]).to(soft)
         return hard + soft - soft.detach()
 
+    def _continuous_logvar(self, logvar: torch.Tensor) -> torch.Tensor:
+        """``logvar`` with the categorical axes' entries set to 0. Those entries only feed the logits
+        (no KL bounds them): a GS-weak fit drove them past 30 and, by epoch 54, past exp's float32
+        range, and inf x 0 made the masked KL NaN. Finite values are unchanged (those axes' KL and
+        noise were multiplied by 0 or overwritten anyway)."""
+        return torch.where(self.continuous, logvar, torch.zeros_like(logvar))
+
     def sample(self, mean, logvar, step, generator=None):
         tau = self.temperature(step)
         logits = self._logits(mean, logvar)
         onehots = [self._relaxed(lg, tau, lg.shape, generator) for lg in logits]
+        logvar = self._continuous_logvar(logvar)
         c = self._embed(mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator), onehots)
         kl_gauss = (gaussian_kl(mean, logvar) * self.continuous * self.axis_weights).sum(-1)  # (B,)
         kl_cat = sum((lg.softmax(-1) * (lg.log_softmax(-1) + math.log(lg.shape[-1]))).sum(-1) for lg in logits)
@@ -219,7 +227,7 @@ class GumbelSoftmaxGroups(LatentRegularizer):
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
-        c = mean[:, None] + (0.5 * logvar).exp()[:, None] * eps  # (B, n, Z)
+        c = mean[:, None] + (0.5 * self._continuous_logvar(logvar)).exp()[:, None] * eps  # (B, n, Z)
         tau = self.temperature(step)
         onehots = [self._relaxed(lg[:, None], tau, (lg.shape[0], n, lg.shape[1]), generator) for lg in self._logits(mean, logvar)]
         return self._embed(c, onehots)

@@ -42,6 +42,7 @@ from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc")
+DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
 def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
@@ -299,7 +300,7 @@ class WeakLabelModule(L.LightningModule):
         if not bool(torch.isfinite(loss)):
             raise TrainingDiverged(
                 f"training diverged: the {what} is {float(loss.detach())} at epoch {self.current_epoch}, step {self.global_step}; "
-                "any checkpoint written holds the last finite epoch (lower --model.lr, or try another seed)"
+                f"{DIVERGED_HINT} (lower --model.lr, or try another seed)"
             )
 
     def training_step(self, batch: dict, batch_idx: int):
@@ -340,7 +341,7 @@ class WeakLabelModule(L.LightningModule):
         # before the checkpoint callbacks (Lightning runs them after this hook): no NaN weights in last.ckpt
         bad = next((name for name, p in self.named_parameters() if not bool(torch.isfinite(p).all())), None)
         if bad is not None:
-            raise TrainingDiverged(f"training diverged: {bad} is not finite at the end of epoch {self.current_epoch}; any checkpoint written holds the last finite epoch")
+            raise TrainingDiverged(f"training diverged: {bad} is not finite at the end of epoch {self.current_epoch}; {DIVERGED_HINT}")
         self._log_epoch_means("train")
         self._log_accuracy("train")
 

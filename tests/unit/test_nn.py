@@ -124,7 +124,6 @@ def test_gumbel_group_axes_logvar_cannot_overflow_the_kl():
     assert torch.isfinite(reg.posterior(mean.detach(), logvar.detach(), 3, 0, torch.Generator().manual_seed(0))).all()
     # finite inputs: the same KL as the Gaussian KL of the continuous axes alone
     small = torch.randn(4, 8)
-    _, kl_small, _ = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))
     torch.nn.init.zeros_(reg.to_logits.weight)
     torch.nn.init.zeros_(reg.to_logits.bias)
     _, kl_uniform, _ = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))

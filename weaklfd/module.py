@@ -101,10 +101,18 @@ class WeakLabelModule(L.LightningModule):
             :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
+        image_code_noise: std of Gaussian noise added to the image code i where the decoder reads it, as
+            a fraction of each dimension's std over the batch (so the encoder cannot outgrow it), in
+            training only (the scene loss and the posterior see i itself); 0 (the paper) adds none. With
+            one demonstration per scene the decoder can tell the demonstrations apart by i, and take
+            how each was done from i instead of from c; the noise blurs that.
         position_adversary: weight of an adversary that predicts the objects' segmented positions
             from c (as in domain-adversarial training, Ganin & Lempitsky 2015): the encoder is
             trained to defeat it, so c cannot carry what the image shows and the decoder must read
             the scene from i. 0 (the paper) adds no adversary.
+        effort_weight: weight of the 7 effort channels in the reconstruction error, relative to the 7 joint
+            positions (1, the paper: every channel alike). The effort heuristics (force, duration, speed)
+            read only the efforts.
         peak_weight: weight of the squared error of each channel's extremes over time
             (:func:`extremes_loss`); 0 (the paper) adds none.
         timing_weight: weight of the squared error of when each channel peaks and dips
@@ -133,11 +141,13 @@ class WeakLabelModule(L.LightningModule):
         image_code_dim: int = 4,
         trajectory_code_dim: int = 32,
         alpha: float = 1.0,
+        effort_weight: float = 1.0,
         beta: float = 0.1,
         gamma: float = 10.0,
         beta_unaligned: float | None = None,
         image_encoder: str = "conv",
         scene_weight: float = 0.0,
+        image_code_noise: float = 0.0,
         decoder_width: int = 20,
         time_features: int = 0,
         position_adversary: float = 0.0,
@@ -167,6 +177,10 @@ class WeakLabelModule(L.LightningModule):
         encoders = {"conv": ImageEncoder, "keypoints": KeypointImageEncoder}
         if image_encoder not in encoders:
             raise ValueError(f"image_encoder must be one of {', '.join(encoders)}, got {image_encoder!r}")
+        if not image_code_noise >= 0:
+            raise ValueError(f"image_code_noise must be >= 0, got {image_code_noise}")
+        if not effort_weight > 0:
+            raise ValueError(f"effort_weight must be > 0, got {effort_weight}")
         if not timing_temperature > 0:
             raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
@@ -195,6 +209,9 @@ class WeakLabelModule(L.LightningModule):
         n_labels = max(group_sizes)
         self.register_buffer("channel_min", torch.zeros(channels))
         self.register_buffer("channel_max", torch.ones(channels))
+        weights = torch.ones(channels)
+        weights[channels // 2:] = effort_weight  # positions first, then efforts
+        self.register_buffer("channel_weights", weights, persistent=False)  # from the hyper-parameters
         self.register_buffer("gauss_means", torch.zeros(len(group_sizes), n_labels, latent_dim))
         self.register_buffer("gauss_covariances", torch.eye(latent_dim).repeat(len(group_sizes), n_labels, 1, 1))
         self.register_buffer("gauss_counts", torch.zeros(len(group_sizes), n_labels))
@@ -215,7 +232,12 @@ class WeakLabelModule(L.LightningModule):
     def forward(self, image: torch.Tensor, trajectory: torch.Tensor, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
         i, mean, logvar = self.encode(image, trajectory)
         c, reg, extra = self.regularizer.sample(mean, logvar, self.global_step, generator)
-        return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i), "logits": self.heads(c), **extra}
+        i_seen = i
+        if self.training and self.hparams.image_code_noise > 0:  # drawn after c's noise: c's draws are unchanged
+            noise = torch.randn(i.shape, generator=generator, dtype=i.dtype) if generator is not None else torch.randn_like(i)
+            scale = i.detach().std(0, keepdim=True) if len(i) > 1 else i.detach().abs()  # relative: a larger i cannot outgrow it
+            i_seen = i + self.hparams.image_code_noise * scale * noise.to(i.device)
+        return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra}
 
     # ----------------------------------------------------------------------------- training
     def _noise(self, stage: str, batch_idx: int) -> torch.Generator:
@@ -226,12 +248,14 @@ class WeakLabelModule(L.LightningModule):
 
     def _losses(self, batch: dict, stage: str, batch_idx: int = 0) -> tuple[torch.Tensor, dict]:
         out = self(batch[IMAGE], batch[TRAJECTORY], self._noise(stage, batch_idx))
-        mse = (out["recon"] - batch[TRAJECTORY]).pow(2).sum(dim=(1, 2)).mean()
+        error = (out["recon"] - batch[TRAJECTORY]).pow(2)
+        mse = error.sum(dim=(1, 2)).mean()  # logged unweighted: comparable across recipes
+        recon = mse if self.hparams.effort_weight == 1.0 else (error * self.channel_weights).sum(dim=(1, 2)).mean()
         ce = masked_cross_entropy(out["logits"], batch[LABELS])
         if "group_logits" in out:  # GS: supervise q(y_j | x, i) itself, not only the head reading c_j
             ce = ce + masked_cross_entropy(out["group_logits"], batch[LABELS])
         hp = self.hparams
-        loss = hp.alpha * mse + hp.beta * out["reg"] + hp.gamma * ce
+        loss = hp.alpha * recon + hp.beta * out["reg"] + hp.gamma * ce
         logs = {f"{stage}/loss": loss, f"{stage}/mse": mse, f"{stage}/reg": out["reg"], f"{stage}/ce": ce}
         if hp.scene_weight > 0:
             scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])

@@ -241,7 +241,46 @@ def test_an_added_term_enters_the_loss_with_its_weight_and_is_off_by_default(opt
     assert f"train/{term}" not in WeakLabelModule()._losses(_batch(), "train")[1]  # 0 (the paper): no term
 
 
+def test_the_effort_weight_scales_only_the_effort_channels_error():
+    batch = _batch()
+    torch.manual_seed(0)
+    module = WeakLabelModule()
+    torch.manual_seed(0)
+    weighted = WeakLabelModule(effort_weight=4.0)
+    weighted.load_state_dict(module.state_dict())  # the same weights, so the same reconstruction
+    torch.manual_seed(1)
+    loss, logs = module._losses(batch, "train")
+    torch.manual_seed(1)
+    loss_w, logs_w = weighted._losses(batch, "train")
+    recon = module(batch[IMAGE], batch[TRAJECTORY], module._noise("train", 0))["recon"]
+    effort_error = (recon - batch[TRAJECTORY])[..., 7:].pow(2).sum(dim=(1, 2)).mean()
+    assert torch.allclose(logs_w["train/mse"], logs["train/mse"])  # logged unweighted
+    assert torch.allclose(loss_w - loss, 3.0 * effort_error, rtol=1e-4)  # alpha 1: (4 - 1) x the efforts' error
+    assert effort_error > 0
+
+
+def test_image_code_noise_reaches_only_the_decoder_and_only_in_training():
+    batch = _batch()
+    torch.manual_seed(0)
+    plain = WeakLabelModule(image_encoder="keypoints")
+    noisy = WeakLabelModule(image_encoder="keypoints", image_code_noise=0.5)
+    noisy.load_state_dict(plain.state_dict())
+    runs = {}
+    for name, module in (("plain", plain), ("noisy", noisy)):
+        module.train()
+        runs[name] = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(3))
+        module.eval()
+        runs[name + "_eval"] = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(3))
+    assert torch.equal(runs["plain"]["i"], runs["noisy"]["i"]) and torch.equal(runs["plain"]["c"], runs["noisy"]["c"])
+    assert not torch.allclose(runs["plain"]["recon"], runs["noisy"]["recon"])  # the decoder saw a noisy i
+    assert torch.equal(runs["plain_eval"]["recon"], runs["noisy_eval"]["recon"])  # evaluation and generation: none
+
+
 def test_new_options_are_checked():
+    with pytest.raises(ValueError, match="image_code_noise must be >= 0"):
+        WeakLabelModule(image_code_noise=-0.1)
+    with pytest.raises(ValueError, match="effort_weight must be > 0"):
+        WeakLabelModule(effort_weight=0.0)
     with pytest.raises(ValueError, match="image_encoder must be one of"):
         WeakLabelModule(image_encoder="resnet")
     with pytest.raises(ValueError, match="timing_temperature must be > 0"):

@@ -136,3 +136,40 @@ def test_a_hub_dataset_without_camera_metadata_is_told_how_to_go_on(monkeypatch)
     dm = WeakLabelDataModule("someone/weak-label-lfd", copies=2, pan_rotation=0.1)
     with pytest.raises(DatasetError, match=r"camera: .*someone/weak-label-lfd.*pass --data.pan_rotation 0"):
         dm._scene_transform()
+
+
+@pytest.mark.parametrize("task", ["pouring", "dabbing"])
+def test_turned_demonstrations_keep_their_heuristic_classes(dataset_dir, task):
+    """The heuristics judge a turned demonstration (cups/cube mapped by the table homography) as the recorded one.
+
+    On the default build every pouring training demonstration keeps all three classes at -/+0.1 rad;
+    dabbing keeps them but for 3 of 90 `lateral` classes at +0.1 (dabs within a pixel or so of the cube's u).
+    """
+    from datamodules.datamodule import load_local
+    from weaklfd.metrics import HeuristicLabeler
+    from weaklfd.metrics.heuristics import heuristic_geometry
+
+    dm = WeakLabelDataModule(str(dataset_dir), task=task, copies=1)
+    dm.setup()
+    meta = load_metadata(dataset_dir, task)
+    span = float(dm.normalizer.maximum[PAN_CHANNEL] - dm.normalizer.minimum[PAN_CHANNEL])
+    turn = PanRotation.from_metadata(meta, span, max_angle=0.1)
+    lo, hi = dm.normalizer.minimum[N_JOINTS:], dm.normalizer.maximum[N_JOINTS:]
+    labeler = HeuristicLabeler(task, lo, hi, **heuristic_geometry(meta))
+    object_px = load_local(str(dataset_dir), task, split="train").with_format("numpy")["object_px"]
+
+    def judge(traj, px):
+        return labeler(*(x[None].double() for x in dm.denormalize(traj)), px[None])
+
+    ds, kept, moved = dm.train_set, [], 0
+    for k in range(12):
+        obj = torch.from_numpy(object_px[int(ds.demo_ids[k])]).double()
+        before = judge(ds.trajectories[k], obj)
+        for angle in (-0.1, 0.1):
+            _, traj, _ = turn.apply(ds.images[k], ds.trajectories[k], ds.landmarks[k], angle)
+            mapped = np.c_[obj.numpy(), np.ones(len(obj))] @ turn.homography(angle).T
+            after = judge(traj, torch.from_numpy(mapped[:, :2] / mapped[:, 2:]))
+            kept.append(bool(torch.equal(before, after)))
+            moved += int(not torch.allclose(traj, ds.trajectories[k]))
+    assert moved == 24  # every turn moved the arm
+    assert sum(kept) >= 23, kept  # at most one class flips (dabbing: a dab at the cube's u)

@@ -26,8 +26,8 @@ import itertools
 import numpy as np
 import torch
 
-from weaklfd.checkpoint import load_module
-from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler
+from checkpoints_cli import load  # beside this script
+from weaklfd.evaluation import held_out_scenes
 from weaklfd.schema import COMPOSED_GROUPS
 
 DRAWS, POSTERIOR_DRAWS = 200, 20
@@ -42,10 +42,7 @@ def resample(pool: torch.Tensor, log_weight: torch.Tensor, n: int, generator: to
 
 @torch.no_grad()
 def diagnose(ckpt: str, data: str) -> None:
-    m = load_module(ckpt)
-    m.eval()
-    s, lab = m.schema, make_labeler(m)
-    test, train = (load_demos(data, s, split, m.channel_min, m.channel_max) for split in ("test", "train"))
+    m, s, lab, test, train = load(ckpt, data, "test", "train")
     scenes = held_out_scenes(test, s)
     _, mean, logvar = m.encode(train.images, train.trajectories)
     pool = m.regularizer.posterior(mean, logvar, POSTERIOR_DRAWS, m.global_step, torch.Generator().manual_seed(0))
@@ -85,6 +82,6 @@ def diagnose(ckpt: str, data: str) -> None:
 
 
 if __name__ == "__main__":
-    from checkpoints_cli import run  # beside this script
+    from checkpoints_cli import run
 
     run(diagnose, __doc__)

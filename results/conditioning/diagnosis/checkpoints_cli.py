@@ -17,3 +17,13 @@ def run(diagnose: Callable[[str, str], None], doc: str) -> None:
     torch.set_num_threads(1)
     for ckpt in args.ckpt:
         diagnose(ckpt, args.data)
+
+
+def load(ckpt: str, data: str, *splits: str) -> tuple:
+    """``(module in eval mode, its schema, its heuristics, *demos)``: one ``load_demos`` per split, in the module's ranges."""
+    from weaklfd.checkpoint import load_module
+    from weaklfd.evaluation import load_demos, make_labeler
+
+    m = load_module(ckpt)
+    m.eval()
+    return (m, m.schema, make_labeler(m), *(load_demos(data, m.schema, split, m.channel_min, m.channel_max) for split in splits))

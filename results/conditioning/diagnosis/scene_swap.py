@@ -17,8 +17,7 @@ from __future__ import annotations
 
 import torch
 
-from weaklfd.checkpoint import load_module
-from weaklfd.evaluation import load_demos, make_labeler
+from checkpoints_cli import load  # beside this script
 from weaklfd.schema import COMPOSED_GROUPS
 
 PERMUTATIONS = 5
@@ -26,10 +25,7 @@ PERMUTATIONS = 5
 
 @torch.no_grad()
 def diagnose(ckpt: str, data: str) -> None:
-    m = load_module(ckpt)
-    m.eval()
-    s, lab = m.schema, make_labeler(m)
-    train = load_demos(data, s, "train", m.channel_min, m.channel_max)
+    m, s, lab, train = load(ckpt, data, "train")
     landmarks = torch.zeros(len(train.images), len(s.objects), 2)  # the effort heuristics do not look at them
 
     def judged(trajectories):
@@ -56,6 +52,6 @@ def diagnose(ckpt: str, data: str) -> None:
 
 
 if __name__ == "__main__":
-    from checkpoints_cli import run  # beside this script
+    from checkpoints_cli import run
 
     run(diagnose, __doc__)

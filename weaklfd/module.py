@@ -39,6 +39,7 @@ from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.nn.heads import masked_cross_entropy
 from weaklfd.nn.keypoints import KeypointImageEncoder
+from weaklfd.nn.regularizers import _noise
 from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc")
@@ -234,9 +235,8 @@ class WeakLabelModule(L.LightningModule):
         c, reg, extra = self.regularizer.sample(mean, logvar, self.global_step, generator)
         i_seen = i
         if self.training and self.hparams.image_code_noise > 0:  # drawn after c's noise: c's draws are unchanged
-            noise = torch.randn(i.shape, generator=generator, dtype=i.dtype) if generator is not None else torch.randn_like(i)
             scale = i.detach().std(0, keepdim=True) if len(i) > 1 else i.detach().abs()  # relative: a larger i cannot outgrow it
-            i_seen = i + self.hparams.image_code_noise * scale * noise.to(i.device)
+            i_seen = i + self.hparams.image_code_noise * scale * _noise(i.shape, i, generator)
         return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra}
 
     # ----------------------------------------------------------------------------- training

@@ -9,6 +9,7 @@ model:
   regularizer:
     class_path: weaklfd.nn.GumbelSoftmaxGroups
   latent_dim: 8
+  image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more (results/conditioning/README.md, section 11)
   alpha: 1.0
   beta: 1.0  # paper 0.1: with the MSE summed over 240 x 14 values, 0.1 made every nat on c nearly free
   beta_unaligned: 3.0  # the axes tied to no group: a tighter bottleneck, so nothing is duplicated there

@@ -71,7 +71,7 @@ def test_experiment_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
 PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")
-DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features"}
+DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_code_dim", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features"}
 DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": set()}  # the scene augmentation: measured on dabbing only
 
 

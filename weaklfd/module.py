@@ -42,7 +42,7 @@ from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.regularizers import _noise
 from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
-STAGES = ("train", "val", "test", "disc")
+STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap")  # append only: an index seeds a stream
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -120,6 +120,11 @@ class WeakLabelModule(L.LightningModule):
             (:func:`timing_loss`); 0 (the paper) adds none.
         timing_temperature: softmax temperature of that term, in normalised units (the data span [-1, 1]);
             0.05 was too soft to see a long press's slight decay over its hold, 0.02 saw it (more-scenes study).
+        swap_weight: weight of a consistency term on recombined codes (:meth:`_swap_consistency`): each
+            concept axis of c is shuffled across the batch on its own, the recombined code is decoded in
+            each demonstration's scene, and the re-encoded trajectory must give back the shuffled values on
+            those axes. It asks the decoder to honour every concept axis whatever the others hold (a
+            composition such as hard + short is then decoded as both); 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -155,6 +160,7 @@ class WeakLabelModule(L.LightningModule):
         peak_weight: float = 0.0,
         timing_weight: float = 0.0,
         timing_temperature: float = 0.02,
+        swap_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -184,6 +190,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"effort_weight must be > 0, got {effort_weight}")
         if not timing_temperature > 0:
             raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
+        if not swap_weight >= 0:
+            raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
@@ -273,6 +281,10 @@ class WeakLabelModule(L.LightningModule):
             timing = timing_loss(out["recon"], batch[TRAJECTORY], hp.timing_temperature)
             loss = loss + hp.timing_weight * timing
             logs.update({f"{stage}/loss": loss, f"{stage}/timing": timing})
+        if hp.swap_weight > 0 and len(out["i"]) > 1:
+            swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
+            loss = loss + hp.swap_weight * swap
+            logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
@@ -280,6 +292,23 @@ class WeakLabelModule(L.LightningModule):
         pred = torch.stack([lg.argmax(-1) for lg in out["logits"]], dim=1)  # (B, G)
         self.metrics[f"{stage}_acc"].update(pred, batch[LABELS])
         return loss, {**logs, "_c": out["c"]}
+
+    def _swap_consistency(self, c: torch.Tensor, i: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """Squared error, summed over the concept axes and averaged over the batch, between recombined
+        codes and their re-encoding. Each concept axis of c (detached: the target is what the code
+        says, not something to move) is permuted across the batch on its own, so a row mixes, say,
+        one demonstration's force with another's duration; it is decoded with the row's own image code
+        (detached: this term does not shape the scene code), the trajectory encoded again, and the
+        regulariser's posterior draw of it compared with the recombined values on those axes."""
+        axes = list(self.hparams.group_axes)
+        mixed = c.detach().clone()
+        for a in axes:
+            mixed[:, a] = mixed[torch.randperm(len(c), generator=generator).to(c.device), a]
+        i = i.detach()
+        made = self.decode(mixed, i)
+        mean, logvar = self.posterior_mlp(torch.cat([i, self.trajectory_encoder(made)], dim=-1))
+        again = self.regularizer.posterior(mean, logvar, 1, self.global_step, generator)[:, 0]
+        return (again[:, axes] - mixed[:, axes]).pow(2).sum(-1).mean()
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

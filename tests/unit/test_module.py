@@ -232,7 +232,7 @@ def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
     assert late.grad[0, 60, 8] < 0 < late.grad[0, 120, 8]  # descending it raises the early step, lowers the late one
 
 
-@pytest.mark.parametrize("option, term", [("peak_weight", "peak"), ("timing_weight", "timing")])
+@pytest.mark.parametrize("option, term", [("peak_weight", "peak"), ("timing_weight", "timing"), ("swap_weight", "swap")])
 def test_an_added_term_enters_the_loss_with_its_weight_and_is_off_by_default(option, term):
     torch.manual_seed(0)
     loss, logs = WeakLabelModule(**{option: 7.0})._losses(_batch(), "train")
@@ -276,7 +276,34 @@ def test_image_code_noise_reaches_only_the_decoder_and_only_in_training():
     assert torch.equal(runs["plain_eval"]["recon"], runs["noisy_eval"]["recon"])  # evaluation and generation: none
 
 
+@pytest.mark.parametrize("regularizer", [GaussianKL, AdversarialUniform, GumbelSoftmaxGroups])
+def test_the_swap_term_recombines_only_the_concept_axes_and_trains_only_decoder_and_trajectory_encoder(regularizer):
+    batch = _batch(6)
+    module = WeakLabelModule(regularizer=regularizer(), image_encoder="keypoints", swap_weight=1.0)
+    out = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    c, i = out["c"].detach().requires_grad_(True), out["i"].detach().requires_grad_(True)
+    decoded = []
+    real_decode = module.decode
+    module.decode = lambda code, image_code: decoded.append(code.clone()) or real_decode(code, image_code)
+    swap = module._swap_consistency(c, i, torch.Generator().manual_seed(1))
+    module.decode = real_decode
+    mixed = decoded[0]
+    free = [a for a in range(8) if a not in AXES]
+    assert torch.equal(mixed[:, free], c[:, free].detach())  # the free axes stay each row's own
+    for a in AXES:  # each concept axis is a permutation of the batch's values on it
+        assert torch.equal(mixed[:, a].sort().values, c[:, a].detach().sort().values)
+    assert not torch.equal(mixed[:, AXES], c[:, AXES].detach())  # and rows were recombined
+    swap.backward()
+    assert c.grad is None and i.grad is None  # the codes are targets: the term does not move them
+    assert all(p.grad is None for p in module.image_encoder.parameters())  # nor the scene code
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in module.decoder.parameters())
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in module.trajectory_encoder.parameters())
+    assert float(swap) > 0
+
+
 def test_new_options_are_checked():
+    with pytest.raises(ValueError, match="swap_weight must be >= 0"):
+        WeakLabelModule(swap_weight=-1.0)
     with pytest.raises(ValueError, match="image_code_noise must be >= 0"):
         WeakLabelModule(image_code_noise=-0.1)
     with pytest.raises(ValueError, match="effort_weight must be > 0"):

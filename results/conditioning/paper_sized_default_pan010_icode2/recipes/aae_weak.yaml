@@ -1,4 +1,4 @@
-# Experiment (2026-12-18, session 22): the default aae_weak recipe (recipes/aae_weak.yaml; against ../../dabbing_default) with a 2-dimensional image
+# Experiment (2026-12-18, session 22): the default aae_weak recipe (recipes/aae_weak.yaml; against ../../dabbing_default_icode4) with a 2-dimensional image
 # code (paper: 4). Section 10: the decoder takes part of how a demonstration was done from i (another scene's i turns
 # hard and long reconstructions soft and short). The scene loss asks i for the cube's (u, v) only: with 2 dimensions
 # i has no room beyond it (an information bottleneck on the scene code).

@@ -42,7 +42,7 @@ from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.regularizers import _noise
 from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
-STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap")  # append only: an index seeds a stream
+STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -125,6 +125,13 @@ class WeakLabelModule(L.LightningModule):
             each demonstration's scene, and the re-encoded trajectory must give back the shuffled values on
             those axes. It asks the decoder to honour every concept axis whatever the others hold (a
             composition such as hard + short is then decoded as both); 0 (the paper) adds none.
+        scene_shuffle_weight: weight of a reconstruction term for the efforts alone, decoded from each
+            demonstration's c with another demonstration's image code (shuffled across the batch, and
+            detached, so this term cannot make i constant). With one demonstration per scene the decoder
+            can recognise a demonstration by i and take how hard or long it pressed from there
+            (``results/conditioning/diagnosis/scene_swap.py``); this term asks c to carry it. The
+            pose-dependent part of the efforts makes it a biased target, so its weight stays small;
+            0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -161,6 +168,7 @@ class WeakLabelModule(L.LightningModule):
         timing_weight: float = 0.0,
         timing_temperature: float = 0.02,
         swap_weight: float = 0.0,
+        scene_shuffle_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -192,6 +200,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
         if not swap_weight >= 0:
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
+        if not scene_shuffle_weight >= 0:
+            raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
@@ -285,6 +295,10 @@ class WeakLabelModule(L.LightningModule):
             swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
             loss = loss + hp.swap_weight * swap
             logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
+        if hp.scene_shuffle_weight > 0 and len(out["i"]) > 1:
+            shuffled = self._scene_shuffled_efforts(out["c"], out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
+            loss = loss + hp.scene_shuffle_weight * shuffled
+            logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
@@ -309,6 +323,15 @@ class WeakLabelModule(L.LightningModule):
         mean, logvar = self.posterior_mlp(torch.cat([i, self.trajectory_encoder(made)], dim=-1))
         again = self.regularizer.posterior(mean, logvar, 1, self.global_step, generator)[:, 0]
         return (again[:, axes] - mixed[:, axes]).pow(2).sum(-1).mean()
+
+    def _scene_shuffled_efforts(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """The efforts' squared error, summed over time and channels and averaged over the batch, of
+        each row's c decoded with another row's image code (a random permutation of the batch; i
+        detached): the efforts must come from c, not from which scene the demonstration was in."""
+        perm = torch.randperm(len(c), generator=generator).to(c.device)
+        half = target.shape[-1] // 2  # positions first, then efforts
+        made = self.decode(c, i.detach()[perm])
+        return (made[..., half:] - target[..., half:]).pow(2).sum(dim=(1, 2)).mean()
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

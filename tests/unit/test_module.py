@@ -232,7 +232,7 @@ def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
     assert late.grad[0, 60, 8] < 0 < late.grad[0, 120, 8]  # descending it raises the early step, lowers the late one
 
 
-@pytest.mark.parametrize("option, term", [("peak_weight", "peak"), ("timing_weight", "timing"), ("swap_weight", "swap")])
+@pytest.mark.parametrize("option, term", [("peak_weight", "peak"), ("timing_weight", "timing"), ("swap_weight", "swap"), ("scene_shuffle_weight", "scene_shuffle")])
 def test_an_added_term_enters_the_loss_with_its_weight_and_is_off_by_default(option, term):
     torch.manual_seed(0)
     loss, logs = WeakLabelModule(**{option: 7.0})._losses(_batch(), "train")
@@ -301,7 +301,26 @@ def test_the_swap_term_recombines_only_the_concept_axes_and_trains_only_decoder_
     assert float(swap) > 0
 
 
+def test_the_scene_shuffle_term_decodes_each_c_with_another_scene_and_scores_only_the_efforts():
+    batch = _batch(6)
+    module = WeakLabelModule(image_encoder="keypoints", scene_shuffle_weight=1.0)
+    out = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    c, i = out["c"].detach().requires_grad_(True), out["i"].detach().requires_grad_(True)
+    seen = []
+    real_decode = module.decode
+    module.decode = lambda code, image_code: seen.append(image_code) or real_decode(code, image_code)
+    term = module._scene_shuffled_efforts(c, i, batch[TRAJECTORY], torch.Generator().manual_seed(1))
+    module.decode = real_decode
+    assert torch.equal(seen[0].sort(0).values, i.detach().sort(0).values) and not torch.equal(seen[0], i.detach())
+    made = real_decode(c, seen[0])
+    assert torch.allclose(term, (made - batch[TRAJECTORY])[..., 7:].pow(2).sum(dim=(1, 2)).mean())  # efforts only
+    term.backward()
+    assert i.grad is None and c.grad is not None  # c must carry the efforts; i is left to the scene
+
+
 def test_new_options_are_checked():
+    with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
+        WeakLabelModule(scene_shuffle_weight=-1.0)
     with pytest.raises(ValueError, match="swap_weight must be >= 0"):
         WeakLabelModule(swap_weight=-1.0)
     with pytest.raises(ValueError, match="image_code_noise must be >= 0"):

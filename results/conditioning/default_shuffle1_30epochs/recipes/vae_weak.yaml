@@ -1,8 +1,8 @@
 # Experiment (2026-12-18, session 23): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2) with scene_shuffle_weight 1
-# at 30 epochs, seed 0: a short run. The hard + short training demonstrations' own codes sit near neutral on the force
+# at 30 epochs, seeds 0 and 1: a short run. The hard + short training demonstrations' own codes sit near neutral on the force
 # axis, and their reconstructions are hard only in their own scene: the decoder takes the press from i (section 12).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_shuffle1_30epochs --recipes results/conditioning/default_shuffle1_30epochs/recipes \
-#     --variants vae_weak --seeds 0 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
+#     --variants vae_weak --seeds 0 1 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
 seed_everything: 0
 run_name: default_shuffle1_30epochs-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

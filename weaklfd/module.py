@@ -130,8 +130,9 @@ class WeakLabelModule(L.LightningModule):
             detached, so this term cannot make i constant). With one demonstration per scene the decoder
             can recognise a demonstration by i and take how hard or long it pressed from there
             (``results/conditioning/diagnosis/scene_swap.py``); this term asks c to carry it. The
-            pose-dependent part of the efforts makes it a biased target, so its weight stays small;
-            0 (the paper) adds none.
+            pose-dependent part of the efforts makes it a biased target: at 1 the lateral axis took over
+            the efforts that differ between dabs left and right of the cube, and 0.3 was too weak to
+            close the leak (``results/conditioning/README.md``, section 12); 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -326,8 +327,8 @@ class WeakLabelModule(L.LightningModule):
 
     def _scene_shuffled_efforts(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         """The efforts' squared error, summed over time and channels and averaged over the batch, of
-        each row's c decoded with another row's image code (a random permutation of the batch; i
-        detached): the efforts must come from c, not from which scene the demonstration was in."""
+        each row's c decoded with another row's image code (a random permutation of the batch, which
+        may leave a row its own; i detached): the efforts must come from c, not from which scene the demonstration was in."""
         perm = torch.randperm(len(c), generator=generator).to(c.device)
         half = target.shape[-1] // 2  # positions first, then efforts
         made = self.decode(c, i.detach()[perm])

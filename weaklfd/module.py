@@ -242,8 +242,11 @@ class WeakLabelModule(L.LightningModule):
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(B, 3, H, W), (B, T, C) -> image code i (B, I), posterior mean and log-variance (B, Z)."""
         i = self.image_encoder(image)
-        mean, logvar = self.posterior_mlp(torch.cat([i, self.trajectory_encoder(trajectory)], dim=-1))
-        return i, mean, logvar
+        return (i, *self._posterior(i, trajectory))
+
+    def _posterior(self, i: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, I) image code, (B, T, C) trajectory -> posterior mean and log-variance (B, Z)."""
+        return self.posterior_mlp(torch.cat([i, self.trajectory_encoder(trajectory)], dim=-1))
 
     def decode(self, c: torch.Tensor, i: torch.Tensor) -> torch.Tensor:
         """(B, Z), (B, I) -> normalised trajectory (B, T, C)."""
@@ -321,18 +324,17 @@ class WeakLabelModule(L.LightningModule):
             mixed[:, a] = mixed[torch.randperm(len(c), generator=generator).to(c.device), a]
         i = i.detach()
         made = self.decode(mixed, i)
-        mean, logvar = self.posterior_mlp(torch.cat([i, self.trajectory_encoder(made)], dim=-1))
-        again = self.regularizer.posterior(mean, logvar, 1, self.global_step, generator)[:, 0]
+        again = self.regularizer.posterior(*self._posterior(i, made), 1, self.global_step, generator)[:, 0]
         return (again[:, axes] - mixed[:, axes]).pow(2).sum(-1).mean()
 
     def _scene_shuffled_efforts(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         """The efforts' squared error, summed over time and channels and averaged over the batch, of
         each row's c decoded with another row's image code (a random permutation of the batch, which
-        may leave a row its own; i detached): the efforts must come from c, not from which scene the demonstration was in."""
+        may leave a row its own; i detached): the efforts must come from c, not from which scene the
+        demonstration was in."""
         perm = torch.randperm(len(c), generator=generator).to(c.device)
-        half = target.shape[-1] // 2  # positions first, then efforts
         made = self.decode(c, i.detach()[perm])
-        return (made[..., half:] - target[..., half:]).pow(2).sum(dim=(1, 2)).mean()
+        return (made[..., N_JOINTS:] - target[..., N_JOINTS:]).pow(2).sum(dim=(1, 2)).mean()  # the efforts
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

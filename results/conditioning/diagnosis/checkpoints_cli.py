@@ -27,3 +27,9 @@ def load(ckpt: str, data: str, *splits: str) -> tuple:
     m = load_module(ckpt)
     m.eval()
     return (m, m.schema, make_labeler(m), *(load_demos(data, m.schema, split, m.channel_min, m.channel_max) for split in splits))
+
+
+def judged(module, labeler, trajectories: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
+    """(N, G) heuristic labels of normalised trajectories (N, T, 14), judged against ``landmarks`` (N, objects, 2)."""
+    positions, efforts = module.denormalize(trajectories)
+    return labeler(positions.double(), efforts, landmarks)

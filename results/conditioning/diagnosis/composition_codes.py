@@ -22,7 +22,7 @@ import itertools
 import numpy as np
 import torch
 
-from checkpoints_cli import load, run  # beside this script
+from checkpoints_cli import judged, load, run  # beside this script
 from weaklfd.conditioning import sample_product
 from weaklfd.evaluation import held_out_scenes
 from weaklfd.schema import COMPOSED_GROUPS
@@ -40,8 +40,7 @@ def diagnose(ckpt: str, data: str) -> None:
     groups = [s.group_index(name) for name in COMPOSED_GROUPS[s.task]]
 
     def matches(x: torch.Tensor, landmarks: torch.Tensor, spec: dict[int, int]) -> np.ndarray:
-        positions, efforts = m.denormalize(x)
-        y = lab(positions.double(), efforts, landmarks).numpy()
+        y = judged(m, lab, x, landmarks).numpy()
         return np.all([y[:, j] == l for j, l in spec.items()], axis=0)
 
     def in_held_out_scenes(z: torch.Tensor, spec: dict[int, int]) -> float:  # z (N, Z): share over N x scenes

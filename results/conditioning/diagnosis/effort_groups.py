@@ -16,14 +16,10 @@ from __future__ import annotations
 
 import torch
 
+from checkpoints_cli import judged  # beside this script
 from weaklfd.checkpoint import load_module
 from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler
 from weaklfd.schema import COMPOSED_GROUPS
-
-
-def judged(module, labeler, trajectories: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
-    positions, efforts = module.denormalize(trajectories)
-    return labeler(positions.double(), efforts, landmarks)  # (N, G)
 
 
 @torch.no_grad()

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import torch
 
-from checkpoints_cli import load  # beside this script
+from checkpoints_cli import judged, load  # beside this script
 from weaklfd.schema import COMPOSED_GROUPS
 
 PERMUTATIONS = 5
@@ -27,15 +27,10 @@ PERMUTATIONS = 5
 def diagnose(ckpt: str, data: str) -> None:
     m, s, lab, train = load(ckpt, data, "train")
     landmarks = torch.zeros(len(train.images), len(s.objects), 2)  # the effort heuristics do not look at them
-
-    def judged(trajectories):
-        positions, efforts = m.denormalize(trajectories)
-        return lab(positions.double(), efforts, landmarks)
-
     i, mean, _ = m.encode(train.images, train.trajectories)
-    demo, own = judged(train.trajectories), judged(m.decode(mean, i))
+    demo, own = judged(m, lab, train.trajectories, landmarks), judged(m, lab, m.decode(mean, i), landmarks)
     generator = torch.Generator().manual_seed(0)
-    other = [judged(m.decode(mean, i[torch.randperm(len(i), generator=generator)])) for _ in range(PERMUTATIONS)]
+    other = [judged(m, lab, m.decode(mean, i[torch.randperm(len(i), generator=generator)]), landmarks) for _ in range(PERMUTATIONS)]
     truth = torch.from_numpy(train.true_labels)
     print(f"== {ckpt}  ({len(i)} training demonstrations, image-code std {float(i.std(0).mean()):.3f})")
     print(f"  {'label':8s} {'demos':>6s} {'own scene':>10s} {'other scene':>12s} {'class kept':>11s}")

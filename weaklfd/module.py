@@ -40,9 +40,10 @@ from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, 
 from weaklfd.nn.heads import masked_cross_entropy
 from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.regularizers import _noise
-from weaklfd.schema import IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
+from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
+SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -133,6 +134,13 @@ class WeakLabelModule(L.LightningModule):
             pose-dependent part of the efforts makes it a biased target: at 1 the lateral axis took over
             the efforts that differ between dabs left and right of the cube, and 0.3 was too weak to
             close the leak (``results/conditioning/README.md``, section 12); 0 (the paper) adds none.
+        scene_shuffle_pairing: which other scene the scene-shuffle term decodes each c in. ``random``: a
+            random permutation of the batch. ``nearest``: the demonstration whose objects' segmented
+            positions are nearest to the row's, among the batch and the latest image code of every
+            training demonstration seen (:meth:`_nearest_scene_codes`; another demonstration, never the
+            row's own). A nearby scene puts the arm in nearly the same pose, so the own efforts are a
+            nearly unbiased target there, while a decoder that tells demonstrations apart by i is
+            still contradicted by its neighbour.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -170,6 +178,7 @@ class WeakLabelModule(L.LightningModule):
         timing_temperature: float = 0.02,
         swap_weight: float = 0.0,
         scene_shuffle_weight: float = 0.0,
+        scene_shuffle_pairing: str = "random",
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -203,6 +212,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
+        if scene_shuffle_pairing not in SHUFFLE_PAIRINGS:
+            raise ValueError(f"scene_shuffle_pairing must be one of {', '.join(SHUFFLE_PAIRINGS)}, got {scene_shuffle_pairing!r}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
@@ -237,6 +248,9 @@ class WeakLabelModule(L.LightningModule):
         self.register_buffer("gauss_counts", torch.zeros(len(group_sizes), n_labels))
         self.metrics = torch.nn.ModuleDict({s: LabelAccuracy(self.schema) for s in ("train_acc", "val_acc", "test_acc")})
         self._epoch_sums: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}  # key -> (sum of value * batch, batch count)
+        # demo id -> (objects' positions (2 O,), detached image code (I,)) of its latest training sample:
+        # the candidates of scene_shuffle_pairing "nearest"; not in checkpoints (a resumed fit refills it)
+        self._scene_bank: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
 
     # ----------------------------------------------------------------------------- model
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -299,7 +313,11 @@ class WeakLabelModule(L.LightningModule):
             swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
             loss = loss + hp.swap_weight * swap
             logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
-        if hp.scene_shuffle_weight > 0 and len(out["i"]) > 1:
+        if hp.scene_shuffle_weight > 0 and hp.scene_shuffle_pairing == "nearest":
+            shuffled = self._nearest_scene_efforts(out["c"], out["i"], batch, update=stage == "train")
+            loss = loss + hp.scene_shuffle_weight * shuffled
+            logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
+        elif hp.scene_shuffle_weight > 0 and len(out["i"]) > 1:
             shuffled = self._scene_shuffled_efforts(out["c"], out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
             loss = loss + hp.scene_shuffle_weight * shuffled
             logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
@@ -335,6 +353,36 @@ class WeakLabelModule(L.LightningModule):
         perm = torch.randperm(len(c), generator=generator).to(c.device)
         made = self.decode(c, i.detach()[perm])
         return (made[..., N_JOINTS:] - target[..., N_JOINTS:]).pow(2).sum(dim=(1, 2)).mean()  # the efforts
+
+    def _nearest_scene_codes(self, i: torch.Tensor, landmarks: torch.Tensor, demo_id: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, I) image codes, (B, O, 2) objects' positions, (B,) demo ids -> for each row the detached
+        image code of the nearest other demonstration's scene (squared distance of the objects'
+        positions), among the batch's rows and the bank of every training demonstration's latest code,
+        and a (B,) mask of the rows that have one (none where a position is NaN, or no other demonstration is known)."""
+        keys, codes, ids = landmarks.reshape(len(landmarks), -1), i.detach(), demo_id
+        if self._scene_bank:
+            bank_ids = [d for d in self._scene_bank if d not in set(demo_id.tolist())]  # the batch holds the newer code
+            if bank_ids:
+                keys = torch.cat([keys, torch.stack([self._scene_bank[d][0] for d in bank_ids]).to(keys)])
+                codes = torch.cat([codes, torch.stack([self._scene_bank[d][1] for d in bank_ids]).to(codes)])
+                ids = torch.cat([ids, torch.tensor(bank_ids, dtype=ids.dtype, device=ids.device)])
+        own = landmarks.reshape(len(landmarks), -1)
+        dist = torch.nan_to_num((own[:, None, :] - keys[None, :, :]).pow(2).sum(-1), nan=float("inf"))
+        dist = dist.masked_fill(demo_id[:, None] == ids[None, :], float("inf"))  # never the row's own demonstration
+        best, at = dist.min(dim=1)
+        return codes[at], torch.isfinite(best)
+
+    def _nearest_scene_efforts(self, c: torch.Tensor, i: torch.Tensor, batch: dict, update: bool) -> torch.Tensor:
+        """The efforts' squared error, summed over time and channels and averaged over the rows that have
+        a neighbour (0 if none), of each row's c decoded with the image code of the nearest other
+        demonstration's scene (:meth:`_nearest_scene_codes`); ``update`` then stores the batch's codes in the bank."""
+        other, found = self._nearest_scene_codes(i, batch[LANDMARKS], batch[DEMO_ID])
+        if update:
+            for d, key, code in zip(batch[DEMO_ID].tolist(), batch[LANDMARKS].reshape(len(i), -1).detach(), i.detach()):
+                self._scene_bank[d] = (key, code)
+        made = self.decode(c, other)
+        err = (made[..., N_JOINTS:] - batch[TRAJECTORY][..., N_JOINTS:]).pow(2).sum(dim=(1, 2))
+        return (err * found).sum() / found.sum().clamp(min=1)
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

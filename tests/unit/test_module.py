@@ -11,7 +11,7 @@ from weaklfd.checkpoint import load_module
 from weaklfd.conditioning import fit_label_gaussians
 from weaklfd.module import WeakLabelModule
 from weaklfd.nn import AdversarialUniform, GaussianKL, GumbelSoftmaxGroups
-from weaklfd.schema import IMAGE, LABELS, TRAJECTORY
+from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, TRAJECTORY
 
 SIZES, AXES = [2, 2, 2, 2, 2], [0, 1, 2, 3, 4]
 
@@ -318,9 +318,40 @@ def test_the_scene_shuffle_term_decodes_each_c_with_another_scene_and_scores_onl
     assert i.grad is None and c.grad is not None  # c must carry the efforts; i is left to the scene
 
 
+def test_the_nearest_pairing_decodes_each_c_in_the_nearest_other_demonstrations_scene():
+    batch = _batch(4)
+    batch[DEMO_ID] = torch.tensor([10, 11, 12, 10])  # rows 0 and 3: two copies of one demonstration
+    batch[LANDMARKS] = torch.tensor([[[0.0, 0.0]], [[0.5, 0.0]], [[0.9, 0.0]], [[0.01, 0.0]]])
+    module = WeakLabelModule(image_encoder="keypoints", scene_shuffle_weight=1.0, scene_shuffle_pairing="nearest")
+    i = torch.arange(8.0).reshape(4, 2)
+    other, found = module._nearest_scene_codes(i, batch[LANDMARKS], batch[DEMO_ID])
+    assert found.all() and torch.equal(other, i[[1, 2, 1, 1]])  # row 3's own copy (row 0) is nearer, and skipped
+    module._scene_bank[20] = (torch.tensor([0.02, 0.0]), torch.tensor([-1.0, -1.0]))  # a demonstration of an earlier batch
+    other, _ = module._nearest_scene_codes(i, batch[LANDMARKS], batch[DEMO_ID])
+    assert torch.equal(other[[0, 3]], torch.tensor([[-1.0, -1.0]] * 2)) and torch.equal(other[2], i[1])
+    batch[LANDMARKS][2] = float("nan")  # an unseen object: no neighbour, and no one's neighbour
+    other, found = module._nearest_scene_codes(i, batch[LANDMARKS], batch[DEMO_ID])
+    assert found.tolist() == [True, True, False, True] and torch.equal(other[1], torch.tensor([-1.0, -1.0]))
+
+    module._scene_bank.clear()
+    out = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    c = out["c"].detach().requires_grad_(True)
+    term = module._nearest_scene_efforts(c, out["i"], batch, update=True)
+    assert sorted(module._scene_bank) == [10, 11, 12]  # the training step stored the batch's codes
+    other, found = module._nearest_scene_codes(out["i"], batch[LANDMARKS], batch[DEMO_ID])
+    err = (module.decode(c, other) - batch[TRAJECTORY])[..., 7:].pow(2).sum(dim=(1, 2))
+    assert torch.allclose(term, err[found].mean())  # efforts only, over the rows that have a neighbour
+    term.backward()
+    assert c.grad is not None and all(p.grad is None for p in module.image_encoder.parameters())
+    loss, logs = module._losses(batch, "val")
+    assert logs["val/scene_shuffle"] > 0 and sorted(module._scene_bank) == [10, 11, 12]  # validation reads the bank only
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)
+    with pytest.raises(ValueError, match="scene_shuffle_pairing must be one of random, nearest"):
+        WeakLabelModule(scene_shuffle_pairing="closest")
     with pytest.raises(ValueError, match="swap_weight must be >= 0"):
         WeakLabelModule(swap_weight=-1.0)
     with pytest.raises(ValueError, match="image_code_noise must be >= 0"):

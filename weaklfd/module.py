@@ -44,6 +44,7 @@ from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTO
 
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
+SCENE_TO_EFFORTS = ("decoder", "linear")  # scene_to_efforts
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -141,6 +142,15 @@ class WeakLabelModule(L.LightningModule):
             row's own). A nearby scene puts the arm in nearly the same pose, so the own efforts are a
             nearly unbiased target there, while a decoder that tells demonstrations apart by i is
             still contradicted by its neighbour.
+        scene_to_efforts: how the image code reaches the 7 effort channels. ``decoder`` (the paper): one
+            decoder reads [c; i] for every channel. ``linear``: the joint positions are decoded from
+            [c; i] as before, the efforts by a decoder of their own from c alone, plus a linear function
+            of i at each time step and channel (the arm pose's share of the torques: gravity, and the
+            lever the press acts through). With one demonstration per scene a decoder that reads i can
+            recognise the demonstration and take how hard or long it pressed from there
+            (``results/conditioning/diagnosis/composition_codes.py``); a linear function of a 2-dimensional
+            code cannot tell 100 scenes apart, so the press must come from c. The same press replayed in
+            another scene is judged the same (``diagnosis/press_replay.txt``), so c alone can carry it.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -179,6 +189,7 @@ class WeakLabelModule(L.LightningModule):
         swap_weight: float = 0.0,
         scene_shuffle_weight: float = 0.0,
         scene_shuffle_pairing: str = "random",
+        scene_to_efforts: str = "decoder",
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -212,14 +223,20 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
+        if scene_to_efforts not in SCENE_TO_EFFORTS:
+            raise ValueError(f"scene_to_efforts must be one of {', '.join(SCENE_TO_EFFORTS)}, got {scene_to_efforts!r}")
         if scene_shuffle_pairing not in SHUFFLE_PAIRINGS:
             raise ValueError(f"scene_shuffle_pairing must be one of {', '.join(SHUFFLE_PAIRINGS)}, got {scene_shuffle_pairing!r}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
-        self.decoder = TCNDecoder(
-            latent_dim + image_code_dim, steps, channels=(decoder_width, decoder_width, channels), time_features=time_features
-        )
+        hidden = (decoder_width, decoder_width)
+        if scene_to_efforts == "decoder":
+            self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, channels), time_features=time_features)
+        else:  # positions from [c; i]; efforts from c, plus a linear function of i per step and channel
+            self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, N_JOINTS), time_features=time_features)
+            self.effort_decoder = TCNDecoder(latent_dim, steps, channels=(*hidden, channels - N_JOINTS), time_features=time_features)
+            self.scene_efforts = torch.nn.Linear(image_code_dim, steps * (channels - N_JOINTS))
         self.heads = LabelHeads(group_sizes, group_axes)
         if scene_weight > 0:  # i -> (u, v) of every object, the target of the scene loss
             self.scene_head = torch.nn.Linear(image_code_dim, 2 * len(self.schema.objects))
@@ -264,7 +281,11 @@ class WeakLabelModule(L.LightningModule):
 
     def decode(self, c: torch.Tensor, i: torch.Tensor) -> torch.Tensor:
         """(B, Z), (B, I) -> normalised trajectory (B, T, C)."""
-        return self.decoder(torch.cat([c, i], dim=-1))
+        if self.hparams.scene_to_efforts == "decoder":
+            return self.decoder(torch.cat([c, i], dim=-1))
+        positions = self.decoder(torch.cat([c, i], dim=-1))  # (B, T, N_JOINTS)
+        efforts = self.effort_decoder(c) + self.scene_efforts(i).view(len(i), positions.shape[1], -1)
+        return torch.cat([positions, efforts], dim=-1)
 
     def forward(self, image: torch.Tensor, trajectory: torch.Tensor, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
         i, mean, logvar = self.encode(image, trajectory)

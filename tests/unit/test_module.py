@@ -347,9 +347,30 @@ def test_the_nearest_pairing_decodes_each_c_in_the_nearest_other_demonstrations_
     assert logs["val/scene_shuffle"] > 0 and sorted(module._scene_bank) == [10, 11, 12]  # validation reads the bank only
 
 
+def test_linear_scene_to_efforts_lets_the_image_code_move_the_efforts_only_by_a_linear_function():
+    torch.manual_seed(0)
+    module = WeakLabelModule(image_encoder="keypoints", image_code_dim=2, scene_to_efforts="linear")
+    c1, c2 = torch.randn(2, 3, 8).unbind(0)
+    i1, i2 = torch.randn(2, 3, 2).unbind(0)
+    with torch.no_grad():
+        out = {(a, b): module.decode(c, i) for a, c in (("c1", c1), ("c2", c2)) for b, i in (("i1", i1), ("i2", i2))}
+        mid = module.decode(c1, 0.25 * i1 + 0.75 * i2)
+    efforts = {k: v[..., 7:] for k, v in out.items()}
+    # the scene's share of the efforts is the same whatever the code: no interaction of c and i
+    assert torch.allclose(efforts["c1", "i1"] - efforts["c1", "i2"], efforts["c2", "i1"] - efforts["c2", "i2"], atol=1e-5)
+    assert torch.allclose(mid[..., 7:], 0.25 * efforts["c1", "i1"] + 0.75 * efforts["c1", "i2"], atol=1e-5)  # affine in i
+    assert not torch.allclose(efforts["c1", "i1"], efforts["c1", "i2"])  # but i does move them
+    positions = {k: v[..., :7] for k, v in out.items()}
+    assert not torch.allclose(mid[..., :7], 0.25 * positions["c1", "i1"] + 0.75 * positions["c1", "i2"], atol=1e-4)  # positions: the decoder's
+    loss, logs = module._losses(_batch(), "train")
+    assert torch.isfinite(loss) and out["c1", "i1"].shape == (3, 240, 14)
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)
+    with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear"):
+        WeakLabelModule(scene_to_efforts="additive")
     with pytest.raises(ValueError, match="scene_shuffle_pairing must be one of random, nearest"):
         WeakLabelModule(scene_shuffle_pairing="closest")
     with pytest.raises(ValueError, match="swap_weight must be >= 0"):

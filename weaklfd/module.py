@@ -45,6 +45,7 @@ from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTO
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
 SCENE_TO_EFFORTS = ("decoder", "linear")  # scene_to_efforts
+SHUFFLE_SPATIAL = ("train", "detach")  # scene_shuffle_spatial
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -142,6 +143,11 @@ class WeakLabelModule(L.LightningModule):
             row's own). A nearby scene puts the arm in nearly the same pose, so the own efforts are a
             nearly unbiased target there, while a decoder that tells demonstrations apart by i is
             still contradicted by its neighbour.
+        scene_shuffle_spatial: what the scene-shuffle term may do to the spatial concept axes (the groups
+            of ``modality`` spatial: dabbing's lateral and depth). ``train``: it trains them as every other
+            axis. ``detach``: it reads them detached, so it cannot make them carry efforts (at weight 1
+            with random pairing the lateral axis took over the efforts that differ between dabs left and
+            right of the cube, and stopped moving the dab); the decoder may still read them.
         scene_to_efforts: how the image code reaches the 7 effort channels. ``decoder`` (the paper): one
             decoder reads [c; i] for every channel. ``linear``: the joint positions are decoded from
             [c; i] as before, the efforts by a decoder of their own from c alone, plus a linear function
@@ -189,6 +195,7 @@ class WeakLabelModule(L.LightningModule):
         swap_weight: float = 0.0,
         scene_shuffle_weight: float = 0.0,
         scene_shuffle_pairing: str = "random",
+        scene_shuffle_spatial: str = "train",
         scene_to_efforts: str = "decoder",
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
@@ -223,6 +230,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
+        if scene_shuffle_spatial not in SHUFFLE_SPATIAL:
+            raise ValueError(f"scene_shuffle_spatial must be one of {', '.join(SHUFFLE_SPATIAL)}, got {scene_shuffle_spatial!r}")
         if scene_to_efforts not in SCENE_TO_EFFORTS:
             raise ValueError(f"scene_to_efforts must be one of {', '.join(SCENE_TO_EFFORTS)}, got {scene_to_efforts!r}")
         if scene_shuffle_pairing not in SHUFFLE_PAIRINGS:
@@ -260,6 +269,9 @@ class WeakLabelModule(L.LightningModule):
         weights = torch.ones(channels)
         weights[channels // 2:] = effort_weight  # positions first, then efforts
         self.register_buffer("channel_weights", weights, persistent=False)  # from the hyper-parameters
+        spatial = torch.zeros(latent_dim, dtype=torch.bool)
+        spatial[[a for a, g in zip(group_axes, self.schema.groups) if g.modality == "spatial"]] = True
+        self.register_buffer("spatial_axes", spatial, persistent=False)  # from the schema and group_axes
         self.register_buffer("gauss_means", torch.zeros(len(group_sizes), n_labels, latent_dim))
         self.register_buffer("gauss_covariances", torch.eye(latent_dim).repeat(len(group_sizes), n_labels, 1, 1))
         self.register_buffer("gauss_counts", torch.zeros(len(group_sizes), n_labels))
@@ -334,12 +346,13 @@ class WeakLabelModule(L.LightningModule):
             swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
             loss = loss + hp.swap_weight * swap
             logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
+        c_shuffle = out["c"] if hp.scene_shuffle_spatial == "train" else torch.where(self.spatial_axes, out["c"].detach(), out["c"])
         if hp.scene_shuffle_weight > 0 and hp.scene_shuffle_pairing == "nearest":
-            shuffled = self._nearest_scene_efforts(out["c"], out["i"], batch, update=stage == "train")
+            shuffled = self._nearest_scene_efforts(c_shuffle, out["i"], batch, update=stage == "train")
             loss = loss + hp.scene_shuffle_weight * shuffled
             logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
         elif hp.scene_shuffle_weight > 0 and len(out["i"]) > 1:
-            shuffled = self._scene_shuffled_efforts(out["c"], out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
+            shuffled = self._scene_shuffled_efforts(c_shuffle, out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
             loss = loss + hp.scene_shuffle_weight * shuffled
             logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0

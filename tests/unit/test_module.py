@@ -366,9 +366,31 @@ def test_linear_scene_to_efforts_lets_the_image_code_move_the_efforts_only_by_a_
     assert torch.isfinite(loss) and out["c1", "i1"].shape == (3, 240, 14)
 
 
+@pytest.mark.parametrize("pairing", ["random", "nearest"])
+def test_scene_shuffle_spatial_detach_keeps_the_term_off_the_spatial_axes(pairing):
+    batch = _batch(6)
+    batch[DEMO_ID], batch[LANDMARKS] = torch.arange(6), torch.rand(6, 1, 2, generator=torch.Generator().manual_seed(2))
+    grads = {}
+    for spatial in ("train", "detach"):
+        torch.manual_seed(0)
+        module = WeakLabelModule(image_encoder="keypoints", scene_shuffle_weight=1.0, scene_shuffle_pairing=pairing, scene_shuffle_spatial=spatial)
+        c = torch.randn(6, 8, requires_grad=True)
+        module.forward = lambda image, trajectory, generator=None, c=c, m=module: {
+            "i": m.image_encoder(image), "c": c, "reg": torch.zeros(()), "recon": torch.zeros_like(trajectory), "logits": m.heads(c)}
+        module.hparams.gamma = 0.0  # only the shuffle term reaches c
+        loss, _ = module._losses(batch, "train")
+        loss.backward()
+        grads[spatial] = c.grad.abs().sum(0)
+    assert module.spatial_axes.tolist() == [True, True] + [False] * 6  # dabbing: lateral (c0) and depth (c1)
+    assert (grads["train"][:2] > 0).all() and (grads["detach"][:2] == 0).all()
+    assert torch.allclose(grads["detach"][2:], grads["train"][2:])  # the other axes get the same gradient
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)
+    with pytest.raises(ValueError, match="scene_shuffle_spatial must be one of train, detach"):
+        WeakLabelModule(scene_shuffle_spatial="frozen")
     with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear"):
         WeakLabelModule(scene_to_efforts="additive")
     with pytest.raises(ValueError, match="scene_shuffle_pairing must be one of random, nearest"):

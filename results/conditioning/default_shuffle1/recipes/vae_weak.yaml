@@ -1,8 +1,9 @@
 # Experiment (2026-12-18, session 23): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2) with scene_shuffle_weight 1,
 # 100 epochs (default_shuffle1_30epochs: the same at 30 epochs). The hard + short training demonstrations' own codes sit near neutral on the force
-# axis, and their reconstructions are hard only in their own scene: the decoder takes the press from i (section 12).
+# axis, and their reconstructions are hard only in their own scene: the decoder takes the press from i (section 12). Seed 0 in
+# session 23, seeds 1 and 2 in session 24 (section 13).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_shuffle1 --recipes results/conditioning/default_shuffle1/recipes \
-#     --variants vae_weak --seeds 0 --num 200 --data weak-label-lfd --jobs 1 --threads 1
+#     --variants vae_weak --seeds 0 1 2 --num 200 --data weak-label-lfd --jobs 2 --threads 1
 seed_everything: 0
 run_name: default_shuffle1-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

@@ -1,8 +1,8 @@
 # Experiment (2026-12-18, session 24): default_shuffle1_30epochs (the default vae_weak recipe with scene_shuffle_weight 1, random
-# pairing) with scene_shuffle_spatial detach, at 30 epochs, seeds 0 and 1. The shuffle term closed the leak of the press through i
+# pairing) with scene_shuffle_spatial detach, at 30 epochs, seeds 0-3. The shuffle term closed the leak of the press through i
 # but made the lateral axis carry efforts; detached there, it cannot reshape the spatial axes (section 13).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_shuffle1_detach_30epochs --recipes results/conditioning/default_shuffle1_detach_30epochs/recipes \
-#     --variants vae_weak --seeds 0 1 --epochs 30 --num 200 --data weak-label-lfd --jobs 2 --threads 1
+#     --variants vae_weak --seeds 0 1 2 3 --epochs 30 --num 200 --data weak-label-lfd --jobs 2 --threads 1
 seed_everything: 0
 run_name: default_shuffle1_detach_30epochs-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

@@ -38,7 +38,7 @@ from weaklfd.errors import TrainingDiverged
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.nn.heads import masked_cross_entropy
-from weaklfd.nn.keypoints import KeypointImageEncoder
+from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
 from weaklfd.nn.regularizers import _noise
 from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
@@ -105,6 +105,11 @@ class WeakLabelModule(L.LightningModule):
             :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
+        keypoint_weight: weight of a cross-entropy that puts keypoint map o's attention on object o's
+            segmented position (:func:`~weaklfd.nn.keypoints.keypoint_loss`; the keypoint encoder only).
+            The scene loss alone left the image code at chance for 10-60 of the first epochs, or all 100,
+            in about half the seeds of the default recipes (``results/conditioning/README.md``, section 13);
+            0 (the paper) adds none.
         image_code_noise: std of Gaussian noise added to the image code i where the decoder reads it, as
             a fraction of each dimension's std over the batch (so the encoder cannot outgrow it), in
             training only (the scene loss and the posterior see i itself); 0 (the paper) adds none. With
@@ -186,6 +191,7 @@ class WeakLabelModule(L.LightningModule):
         image_encoder: str = "conv",
         scene_weight: float = 0.0,
         image_code_noise: float = 0.0,
+        keypoint_weight: float = 0.0,
         decoder_width: int = 20,
         time_features: int = 0,
         position_adversary: float = 0.0,
@@ -220,6 +226,8 @@ class WeakLabelModule(L.LightningModule):
         encoders = {"conv": ImageEncoder, "keypoints": KeypointImageEncoder}
         if image_encoder not in encoders:
             raise ValueError(f"image_encoder must be one of {', '.join(encoders)}, got {image_encoder!r}")
+        if not keypoint_weight >= 0 or (keypoint_weight > 0 and image_encoder != "keypoints"):
+            raise ValueError(f"keypoint_weight must be >= 0, and needs image_encoder keypoints (got {keypoint_weight}, {image_encoder!r})")
         if not image_code_noise >= 0:
             raise ValueError(f"image_code_noise must be >= 0, got {image_code_noise}")
         if not effort_weight > 0:
@@ -300,13 +308,18 @@ class WeakLabelModule(L.LightningModule):
         return torch.cat([positions, efforts], dim=-1)
 
     def forward(self, image: torch.Tensor, trajectory: torch.Tensor, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
-        i, mean, logvar = self.encode(image, trajectory)
+        extra_out = {}
+        if self.hparams.keypoint_weight > 0:  # the same code, and the keypoint maps for their loss
+            i, extra_out["log_attention"] = self.image_encoder.forward_with_attention(image)
+            mean, logvar = self._posterior(i, trajectory)
+        else:
+            i, mean, logvar = self.encode(image, trajectory)
         c, reg, extra = self.regularizer.sample(mean, logvar, self.global_step, generator)
         i_seen = i
         if self.training and self.hparams.image_code_noise > 0:  # drawn after c's noise: c's draws are unchanged
             scale = i.detach().std(0, keepdim=True) if len(i) > 1 else i.detach().abs()  # relative: a larger i cannot outgrow it
             i_seen = i + self.hparams.image_code_noise * scale * _noise(i.shape, i, generator)
-        return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra}
+        return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra, **extra_out}
 
     # ----------------------------------------------------------------------------- training
     def _noise(self, stage: str, batch_idx: int) -> torch.Generator:
@@ -330,6 +343,10 @@ class WeakLabelModule(L.LightningModule):
             scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])
             loss = loss + hp.scene_weight * scene
             logs.update({f"{stage}/loss": loss, f"{stage}/scene": scene})
+        if hp.keypoint_weight > 0:
+            keypoints = keypoint_loss(out["log_attention"], batch[LANDMARKS])
+            loss = loss + hp.keypoint_weight * keypoints
+            logs.update({f"{stage}/loss": loss, f"{stage}/keypoints": keypoints})
         if hp.position_adversary > 0:
             adversary, encoder_term = self._position_adversary(out["c"], batch[LANDMARKS])
             loss = loss + adversary + hp.position_adversary * encoder_term

@@ -386,9 +386,24 @@ def test_scene_shuffle_spatial_detach_keeps_the_term_off_the_spatial_axes(pairin
     assert torch.allclose(grads["detach"][2:], grads["train"][2:])  # the other axes get the same gradient
 
 
+def test_the_keypoint_term_enters_the_loss_with_its_weight_and_leaves_the_code_as_it_is():
+    batch = _batch()
+    batch[LANDMARKS] = torch.rand(4, 1, 2, generator=torch.Generator().manual_seed(2)) * 2 - 1
+    torch.manual_seed(0)
+    plain = WeakLabelModule(image_encoder="keypoints", scene_weight=100.0)
+    torch.manual_seed(0)
+    module = WeakLabelModule(image_encoder="keypoints", scene_weight=100.0, keypoint_weight=10.0)
+    loss_plain, logs_plain = plain._losses(batch, "train")
+    loss, logs = module._losses(batch, "train")
+    assert torch.allclose(loss, loss_plain + 10.0 * logs["train/keypoints"]) and logs["train/keypoints"] > 0
+    assert torch.equal(logs["train/mse"], logs_plain["train/mse"])  # the same code and reconstruction
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)
+    with pytest.raises(ValueError, match="keypoint_weight must be >= 0, and needs image_encoder keypoints"):
+        WeakLabelModule(keypoint_weight=1.0)  # the paper's convolutional encoder has no keypoint maps
     with pytest.raises(ValueError, match="scene_shuffle_spatial must be one of train, detach"):
         WeakLabelModule(scene_shuffle_spatial="frozen")
     with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear"):

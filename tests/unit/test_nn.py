@@ -145,6 +145,28 @@ def test_keypoint_encoder_finds_a_red_square():
     assert KeypointImageEncoder(code_dim=4)(torch.rand(3, 3, 128, 128)).shape == (3, 4)
 
 
+def test_the_keypoint_loss_is_least_where_the_attention_sits_on_the_object():
+    from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
+
+    cube = torch.tensor([[[24 / 31 * 2 - 1, 8 / 31 * 2 - 1]]])  # (B, O, 2): column 24, row 8 of the 32 x 32 maps
+
+    def attending(row: int, col: int) -> torch.Tensor:  # map 0 peaked at one cell, the others flat
+        maps = torch.zeros(1, 3, 32, 32)
+        maps[0, 0, row, col] = 8.0
+        return maps.flatten(2).log_softmax(-1).view(1, 3, 32, 32)
+
+    on, near, far = (float(keypoint_loss(attending(r, c), cube)) for r, c in ((8, 24), (9, 24), (25, 3)))
+    assert on < near < far
+    assert float(keypoint_loss(attending(8, 24), torch.full((1, 1, 2), float("nan")))) == 0.0  # an unseen object: no target
+    enc = KeypointImageEncoder(code_dim=2)
+    image = torch.rand(2, 3, 128, 128)
+    code, log_attention = enc.forward_with_attention(image)
+    assert torch.equal(code, enc(image)) and log_attention.shape == (2, 16, 32, 32)
+    assert torch.allclose(log_attention.exp().sum((-1, -2)), torch.ones(2, 16))
+    with pytest.raises(ValueError, match="3 objects need at least as many keypoint maps"):
+        keypoint_loss(log_attention[:, :2], torch.zeros(2, 3, 2))
+
+
 def test_axis_weights_scale_each_axis_kl():
     reg = GaussianKL()
     reg.build(4, [2], [0])

@@ -105,6 +105,12 @@ class WeakLabelModule(L.LightningModule):
             :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
+        image_code_norm: standardise the image code over the batch (a BatchNorm without affine parameters at
+            the image encoder's output; running statistics in evaluation), so i cannot shrink. In about half
+            the seeds of the default recipes the scene loss stayed at chance for 10-60 epochs: i started at a
+            std of 0.02-0.05, where the scene head's weights must grow by a factor of tens under Adam's fixed
+            step before the loss falls, although the keypoints already tracked the cube (correlation 0.98-1.00
+            by epoch 2; ``results/conditioning/README.md``, section 13). False (the paper) adds none.
         keypoint_weight: weight of a cross-entropy that puts keypoint map o's attention on object o's
             segmented position (:func:`~weaklfd.nn.keypoints.keypoint_loss`; the keypoint encoder only).
             The scene loss alone left the image code at chance for 10-60 of the first epochs, or all 100,
@@ -192,6 +198,7 @@ class WeakLabelModule(L.LightningModule):
         scene_weight: float = 0.0,
         image_code_noise: float = 0.0,
         keypoint_weight: float = 0.0,
+        image_code_norm: bool = False,
         decoder_width: int = 20,
         time_features: int = 0,
         position_adversary: float = 0.0,
@@ -245,6 +252,8 @@ class WeakLabelModule(L.LightningModule):
         if scene_shuffle_pairing not in SHUFFLE_PAIRINGS:
             raise ValueError(f"scene_shuffle_pairing must be one of {', '.join(SHUFFLE_PAIRINGS)}, got {scene_shuffle_pairing!r}")
         self.image_encoder = encoders[image_encoder](image_code_dim)
+        if image_code_norm:
+            self.image_encoder = torch.nn.Sequential(self.image_encoder, torch.nn.BatchNorm1d(image_code_dim, affine=False))
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, trajectory_code_dim)
         self.posterior_mlp = PosteriorMLP(image_code_dim + trajectory_code_dim, latent_dim)
         hidden = (decoder_width, decoder_width)
@@ -310,7 +319,9 @@ class WeakLabelModule(L.LightningModule):
     def forward(self, image: torch.Tensor, trajectory: torch.Tensor, generator: torch.Generator | None = None) -> dict[str, torch.Tensor]:
         extra_out = {}
         if self.hparams.keypoint_weight > 0:  # the same code, and the keypoint maps for their loss
-            i, extra_out["log_attention"] = self.image_encoder.forward_with_attention(image)
+            keypoints = self.image_encoder[0] if self.hparams.image_code_norm else self.image_encoder
+            i, extra_out["log_attention"] = keypoints.forward_with_attention(image)
+            i = self.image_encoder[1](i) if self.hparams.image_code_norm else i
             mean, logvar = self._posterior(i, trajectory)
         else:
             i, mean, logvar = self.encode(image, trajectory)

@@ -399,6 +399,20 @@ def test_the_keypoint_term_enters_the_loss_with_its_weight_and_leaves_the_code_a
     assert torch.equal(logs["train/mse"], logs_plain["train/mse"])  # the same code and reconstruction
 
 
+@pytest.mark.parametrize("keypoint_weight", [0.0, 1.0])
+def test_image_code_norm_standardises_i_in_training_and_uses_running_statistics_in_evaluation(keypoint_weight):
+    batch = _batch(6)
+    batch[LANDMARKS] = torch.rand(6, 1, 2, generator=torch.Generator().manual_seed(2)) * 2 - 1
+    module = WeakLabelModule(image_encoder="keypoints", image_code_dim=2, scene_weight=1.0, image_code_norm=True, keypoint_weight=keypoint_weight)
+    out = module(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    assert torch.allclose(out["i"].mean(0), torch.zeros(2), atol=1e-5)
+    raw = module.image_encoder[0](batch[IMAGE]).detach()  # the keypoint encoder's own code
+    assert torch.allclose(out["i"], (raw - raw.mean(0)) / (raw.var(0, unbiased=False) + 1e-5).sqrt(), atol=1e-4)
+    module.eval()
+    single = module(batch[IMAGE][:1], batch[TRAJECTORY][:1])  # one scene: the running statistics, not the batch's
+    assert torch.isfinite(single["i"]).all() and single["recon"].shape == (1, 240, 14)
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)

@@ -106,16 +106,15 @@ class WeakLabelModule(L.LightningModule):
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
         image_code_norm: standardise the image code over the batch (a BatchNorm without affine parameters at
-            the image encoder's output; running statistics in evaluation), so i cannot shrink. In about half
-            the seeds of the default recipes the scene loss stayed at chance for 10-60 epochs: i started at a
-            std of 0.02-0.05, where the scene head's weights must grow by a factor of tens under Adam's fixed
-            step before the loss falls, although the keypoints already tracked the cube (correlation 0.98-1.00
-            by epoch 2; ``results/conditioning/README.md``, section 13). False (the paper) adds none.
+            the image encoder's output; running statistics in evaluation), so i cannot stay small. In 13 of
+            the 18 runs of the six-variant study the scene loss stayed at chance past epoch 5 (to epoch 8-41,
+            or all 100) while i's std was 0.03-0.10 at epoch 2, although the keypoints already tracked the
+            cube. With it every seed's scene loss fell below 0.02 by epoch 2-4, but the compositions did not
+            change (``results/conditioning/README.md``, section 13). False (the paper) adds none.
         keypoint_weight: weight of a cross-entropy that puts keypoint map o's attention on object o's
             segmented position (:func:`~weaklfd.nn.keypoints.keypoint_loss`; the keypoint encoder only).
-            The scene loss alone left the image code at chance for 10-60 of the first epochs, or all 100,
-            in about half the seeds of the default recipes (``results/conditioning/README.md``, section 13);
-            0 (the paper) adds none.
+            It makes the map track the cube within 2 epochs, but did not make a late seed's scene loss
+            fall (section 13: the stall is after the keypoints); 0 (the paper) adds none.
         image_code_noise: std of Gaussian noise added to the image code i where the decoder reads it, as
             a fraction of each dimension's std over the batch (so the encoder cannot outgrow it), in
             training only (the scene loss and the posterior see i itself); 0 (the paper) adds none. With

@@ -373,13 +373,12 @@ class WeakLabelModule(L.LightningModule):
             swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
             loss = loss + hp.swap_weight * swap
             logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
-        c_shuffle = out["c"] if hp.scene_shuffle_spatial == "train" else torch.where(self.spatial_axes, out["c"].detach(), out["c"])
-        if hp.scene_shuffle_weight > 0 and hp.scene_shuffle_pairing == "nearest":
-            shuffled = self._nearest_scene_efforts(c_shuffle, out["i"], batch, update=stage == "train")
-            loss = loss + hp.scene_shuffle_weight * shuffled
-            logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
-        elif hp.scene_shuffle_weight > 0 and len(out["i"]) > 1:
-            shuffled = self._scene_shuffled_efforts(c_shuffle, out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
+        if hp.scene_shuffle_weight > 0 and (hp.scene_shuffle_pairing == "nearest" or len(out["i"]) > 1):
+            c = out["c"] if hp.scene_shuffle_spatial == "train" else torch.where(self.spatial_axes, out["c"].detach(), out["c"])
+            if hp.scene_shuffle_pairing == "nearest":
+                shuffled = self._nearest_scene_efforts(c, out["i"], batch, update=stage == "train")
+            else:
+                shuffled = self._scene_shuffled_efforts(c, out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
             loss = loss + hp.scene_shuffle_weight * shuffled
             logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
@@ -412,22 +411,28 @@ class WeakLabelModule(L.LightningModule):
         may leave a row its own; i detached): the efforts must come from c, not from which scene the
         demonstration was in."""
         perm = torch.randperm(len(c), generator=generator).to(c.device)
-        made = self.decode(c, i.detach()[perm])
-        return (made[..., N_JOINTS:] - target[..., N_JOINTS:]).pow(2).sum(dim=(1, 2)).mean()  # the efforts
+        return self._efforts_error(c, i.detach()[perm], target)
+
+    def _efforts_error(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, found: torch.Tensor | None = None) -> torch.Tensor:
+        """The squared error of the efforts of ``decode(c, i)`` against ``target``'s, summed over time and
+        channels and averaged over the batch, or over the rows of the (B,) mask ``found`` (0 if none)."""
+        err = (self.decode(c, i)[..., N_JOINTS:] - target[..., N_JOINTS:]).pow(2).sum(dim=(1, 2))
+        return err.mean() if found is None else (err * found).sum() / found.sum().clamp(min=1)
 
     def _nearest_scene_codes(self, i: torch.Tensor, landmarks: torch.Tensor, demo_id: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(B, I) image codes, (B, O, 2) objects' positions, (B,) demo ids -> for each row the detached
         image code of the nearest other demonstration's scene (squared distance of the objects'
         positions), among the batch's rows and the bank of every training demonstration's latest code,
         and a (B,) mask of the rows that have one (none where a position is NaN, or no other demonstration is known)."""
-        keys, codes, ids = landmarks.reshape(len(landmarks), -1), i.detach(), demo_id
+        own = landmarks.reshape(len(landmarks), -1)
+        keys, codes, ids = own, i.detach(), demo_id
         if self._scene_bank:
-            bank_ids = [d for d in self._scene_bank if d not in set(demo_id.tolist())]  # the batch holds the newer code
+            in_batch = set(demo_id.tolist())
+            bank_ids = [d for d in self._scene_bank if d not in in_batch]  # the batch holds the newer code
             if bank_ids:
                 keys = torch.cat([keys, torch.stack([self._scene_bank[d][0] for d in bank_ids]).to(keys)])
                 codes = torch.cat([codes, torch.stack([self._scene_bank[d][1] for d in bank_ids]).to(codes)])
                 ids = torch.cat([ids, torch.tensor(bank_ids, dtype=ids.dtype, device=ids.device)])
-        own = landmarks.reshape(len(landmarks), -1)
         dist = torch.nan_to_num((own[:, None, :] - keys[None, :, :]).pow(2).sum(-1), nan=float("inf"))
         dist = dist.masked_fill(demo_id[:, None] == ids[None, :], float("inf"))  # never the row's own demonstration
         best, at = dist.min(dim=1)
@@ -441,9 +446,7 @@ class WeakLabelModule(L.LightningModule):
         if update:
             for d, key, code in zip(batch[DEMO_ID].tolist(), batch[LANDMARKS].reshape(len(i), -1).detach(), i.detach()):
                 self._scene_bank[d] = (key, code)
-        made = self.decode(c, other)
-        err = (made[..., N_JOINTS:] - batch[TRAJECTORY][..., N_JOINTS:]).pow(2).sum(dim=(1, 2))
-        return (err * found).sum() / found.sum().clamp(min=1)
+        return self._efforts_error(c, other, batch[TRAJECTORY], found)
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

@@ -281,6 +281,17 @@ def check_demos_per_label(n) -> None:
         raise ValueError(f"demos per label must be a positive integer, got {n!r}")
 
 
+def paper_plan(schema: TaskSchema, seed: int, camera: Kinect2Camera, arm: PR2Arm) -> tuple[list, list, dict]:
+    """The paper-sized build's plan ``[(split, scene_id, label)]``, each entry's random stream (its
+    scene, factors and noise are drawn from it in that order), and the held-out scenes by id."""
+    plan = [("train", i, label) for i, label in enumerate(l for l in schema.labels for _ in range(schema.demos_per_label))]
+    test_scene_ids = range(schema.num_train, schema.num_train + schema.test_scenes)
+    plan += [("test", s, label) for s in test_scene_ids for label in schema.labels]
+    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(plan) + len(test_scene_ids))]
+    test_scenes = {s: _sample_scene(schema.task, rngs[len(plan) + k], camera, arm) for k, s in enumerate(test_scene_ids)}
+    return plan, rngs, test_scenes
+
+
 def _simulate(
     schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None
 ) -> dict[str, dict[str, list]]:
@@ -288,11 +299,7 @@ def _simulate(
     arm, camera = PR2Arm(), default_camera()
     per_label = schema.demos_per_label if demos_per_label is None else demos_per_label
     # the paper-sized plan and its random streams, as always; then a subset of it, or extra demonstrations
-    plan = [("train", i, label) for i, label in enumerate(l for l in schema.labels for _ in range(schema.demos_per_label))]
-    test_scene_ids = range(schema.num_train, schema.num_train + schema.test_scenes)
-    plan += [("test", s, label) for s in test_scene_ids for label in schema.labels]
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(plan) + len(test_scene_ids))]
-    test_scenes = {s: _sample_scene(task, rngs[len(plan) + k], camera, arm) for k, s in enumerate(test_scene_ids)}
+    plan, rngs, test_scenes = paper_plan(schema, seed, camera, arm)
     items = [(k, split, scene_id, label, rngs[k]) for k, (split, scene_id, label) in enumerate(plan)
              if split == "test" or scene_id % schema.demos_per_label < per_label]
     extra = max(0, per_label - schema.demos_per_label)

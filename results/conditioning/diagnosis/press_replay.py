@@ -29,7 +29,7 @@ from weaklfd.metrics.label_accuracy import HeuristicLabeler
 from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import COMPOSED_GROUPS, N_JOINTS, task_schema
 from weaklfd.sim import dabbing
-from weaklfd.sim.demonstrations import IK_SEEDS, SimulatorNoise, _Demo, _sample_scene, _solve, default_camera
+from weaklfd.sim.demonstrations import IK_SEEDS, SimulatorNoise, _Demo, _sample_scene, _solve, default_camera, paper_plan
 from weaklfd.sim.scene import object_pixels
 
 VARIABILITY = "realistic"
@@ -38,11 +38,8 @@ VARIABILITY = "realistic"
 def replayed(seed: int = 0):
     """(scenes of the held-out split, [(label, truth, own scene, factors, rng after the factors)] of the train split)."""
     schema, arm, camera = task_schema("dabbing"), PR2Arm(), default_camera()
-    plan = [("train", i, label) for i, label in enumerate(l for l in schema.labels for _ in range(schema.demos_per_label))]
-    test_ids = range(schema.num_train, schema.num_train + schema.test_scenes)
-    plan += [("test", s, label) for s in test_ids for label in schema.labels]
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(len(plan) + len(test_ids))]
-    tests = [_sample_scene("dabbing", rngs[len(plan) + k], camera, arm) for k in range(len(test_ids))]
+    plan, rngs, test_scenes = paper_plan(schema, seed, camera, arm)
+    tests = list(test_scenes.values())
     train = []
     for k, (split, _, label) in enumerate(plan):
         if split != "train":

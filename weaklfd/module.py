@@ -38,13 +38,15 @@ from weaklfd.errors import TrainingDiverged
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.nn.heads import masked_cross_entropy
+from weaklfd.nn.independence import mean_dependence
 from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
+from weaklfd.nn.physics import FORCE_CHANNELS, PhysicsEfforts
 from weaklfd.nn.regularizers import _noise
 from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
-SCENE_TO_EFFORTS = ("decoder", "linear")  # scene_to_efforts
+SCENE_TO_EFFORTS = ("decoder", "linear", "physics", "physics_residual")  # scene_to_efforts
 SHUFFLE_SPATIAL = ("train", "detach")  # scene_shuffle_spatial
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
@@ -167,6 +169,11 @@ class WeakLabelModule(L.LightningModule):
             (``results/conditioning/diagnosis/composition_codes.py``); a linear function of a 2-dimensional
             code cannot tell 100 scenes apart, so the press must come from c. The same press replayed in
             another scene is judged the same (``diagnosis/press_replay.txt``), so c alone can carry it.
+            ``physics``: the decoder gives the joint positions and the force the tool applies (3 channels,
+            :mod:`weaklfd.nn.physics`), and the efforts are the PR2 arm model's gravity - counterbalance +
+            J_v(q)^T f at the decoded (detached) pose: the scene's share of the torques is computed, not
+            learned. ``physics_residual``: the same plus a decoded residual per joint (for a real arm's
+            model error). On simulated data this is the simulator's own effort model.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -209,6 +216,7 @@ class WeakLabelModule(L.LightningModule):
         scene_shuffle_pairing: str = "random",
         scene_shuffle_spatial: str = "train",
         scene_to_efforts: str = "decoder",
+        independence_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -242,6 +250,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
         if not swap_weight >= 0:
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
+        if not independence_weight >= 0:
+            raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
         if scene_shuffle_spatial not in SHUFFLE_SPATIAL:
@@ -258,6 +268,10 @@ class WeakLabelModule(L.LightningModule):
         hidden = (decoder_width, decoder_width)
         if scene_to_efforts == "decoder":
             self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, channels), time_features=time_features)
+        elif scene_to_efforts.startswith("physics"):  # positions, force (and residual efforts) from [c; i]
+            residual = channels - N_JOINTS if scene_to_efforts == "physics_residual" else 0
+            self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, N_JOINTS + FORCE_CHANNELS + residual), time_features=time_features)
+            self._physics = PhysicsEfforts()
         else:  # positions from [c; i]; efforts from c, plus a linear function of i per step and channel
             self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, N_JOINTS), time_features=time_features)
             self.effort_decoder = TCNDecoder(latent_dim, steps, channels=(*hidden, channels - N_JOINTS), time_features=time_features)
@@ -296,6 +310,9 @@ class WeakLabelModule(L.LightningModule):
         # demo id -> (objects' positions (2 O,), detached image code (I,)) of its latest training sample:
         # the candidates of scene_shuffle_pairing "nearest"; not in checkpoints (a resumed fit refills it)
         self._scene_bank: dict[int, tuple[torch.Tensor, torch.Tensor]] = {}
+        # demo id -> detached posterior mean (Z,) of its latest training sample: the rest of the
+        # sample independence_weight measures the concept axes' dependence on; not in checkpoints
+        self._code_bank: dict[int, torch.Tensor] = {}
 
     # ----------------------------------------------------------------------------- model
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -311,6 +328,13 @@ class WeakLabelModule(L.LightningModule):
         """(B, Z), (B, I) -> normalised trajectory (B, T, C)."""
         if self.hparams.scene_to_efforts == "decoder":
             return self.decoder(torch.cat([c, i], dim=-1))
+        if self.hparams.scene_to_efforts.startswith("physics"):
+            out = self.decoder(torch.cat([c, i], dim=-1))  # (B, T, 7 positions + 3 force [+ 7 residual])
+            positions, force = out[..., :N_JOINTS], out[..., N_JOINTS:N_JOINTS + FORCE_CHANNELS]
+            efforts = self._physics(positions, force, self.channel_min, self.channel_max)  # (B, T, 7)
+            if self.hparams.scene_to_efforts == "physics_residual":
+                efforts = efforts + out[..., N_JOINTS + FORCE_CHANNELS:]
+            return torch.cat([positions, efforts], dim=-1)
         positions = self.decoder(torch.cat([c, i], dim=-1))  # (B, T, N_JOINTS)
         efforts = self.effort_decoder(c) + self.scene_efforts(i).view(len(i), positions.shape[1], -1)
         return torch.cat([positions, efforts], dim=-1)
@@ -329,7 +353,7 @@ class WeakLabelModule(L.LightningModule):
         if self.training and self.hparams.image_code_noise > 0:  # drawn after c's noise: c's draws are unchanged
             scale = i.detach().std(0, keepdim=True) if len(i) > 1 else i.detach().abs()  # relative: a larger i cannot outgrow it
             i_seen = i + self.hparams.image_code_noise * scale * _noise(i.shape, i, generator)
-        return {"i": i, "c": c, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra, **extra_out}
+        return {"i": i, "c": c, "mean": mean, "reg": reg, "recon": self.decode(c, i_seen), "logits": self.heads(c), **extra, **extra_out}
 
     # ----------------------------------------------------------------------------- training
     def _noise(self, stage: str, batch_idx: int) -> torch.Generator:
@@ -381,6 +405,10 @@ class WeakLabelModule(L.LightningModule):
                 shuffled = self._scene_shuffled_efforts(c, out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
             loss = loss + hp.scene_shuffle_weight * shuffled
             logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
+        if hp.independence_weight > 0:
+            dependence = self._axis_dependence(out["mean"], batch[DEMO_ID], update=stage == "train")
+            loss = loss + hp.independence_weight * dependence
+            logs.update({f"{stage}/loss": loss, f"{stage}/dependence": dependence})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
@@ -447,6 +475,21 @@ class WeakLabelModule(L.LightningModule):
             for d, key, code in zip(batch[DEMO_ID].tolist(), batch[LANDMARKS].reshape(len(i), -1).detach(), i.detach()):
                 self._scene_bank[d] = (key, code)
         return self._efforts_error(c, other, batch[TRAJECTORY], found)
+
+    def _axis_dependence(self, mean: torch.Tensor, demo_id: torch.Tensor, update: bool) -> torch.Tensor:
+        """The concept axes' mean pairwise dependence (:func:`weaklfd.nn.independence.mean_dependence`)
+        over the batch's posterior means and the latest detached mean of every other training
+        demonstration seen (the bank): a batch of 8 is too few to tell dependence from chance.
+        ``update`` then stores the batch's means in the bank (one row per demonstration: its augmented
+        copies share it)."""
+        axes = list(self.hparams.group_axes)
+        in_batch = set(demo_id.tolist())
+        bank = [v for d, v in self._code_bank.items() if d not in in_batch]
+        codes = mean if not bank else torch.cat([mean, torch.stack(bank).to(mean)])
+        if update:
+            for d, m in zip(demo_id.tolist(), mean.detach()):
+                self._code_bank[d] = m
+        return mean_dependence(codes[:, axes]) if len(codes) > 2 else mean.sum() * 0.0
 
     def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The adversary's error predicting the objects' positions from c (it descends this, c held

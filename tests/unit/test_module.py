@@ -366,6 +366,49 @@ def test_linear_scene_to_efforts_lets_the_image_code_move_the_efforts_only_by_a_
     assert torch.isfinite(loss) and out["c1", "i1"].shape == (3, 240, 14)
 
 
+@pytest.mark.parametrize("mode", ["physics", "physics_residual"])
+def test_physics_scene_to_efforts_computes_the_efforts_from_the_decoded_pose_and_force(mode):
+    torch.manual_seed(0)
+    module = WeakLabelModule(image_code_dim=2, scene_to_efforts=mode)
+    module.channel_min.copy_(torch.tensor([-1.5] * 7 + [-20.0] * 7))
+    module.channel_max.copy_(torch.tensor([1.5] * 7 + [20.0] * 7))
+    c, i = torch.randn(3, 8, requires_grad=True), torch.randn(3, 2)
+    recon = module.decode(c, i)
+    out = module.decoder(torch.cat([c, i], dim=-1))  # 7 positions, 3 force channels, 7 residuals if any
+    assert out.shape[-1] == (17 if mode == "physics_residual" else 10) and recon.shape == (3, 240, 14)
+    assert torch.equal(recon[..., :7], out[..., :7])
+    q, _ = module.denormalize(recon)
+    tau = module._physics.arm.motor_torques(q.detach(), 0.0, out[..., 7:10].detach() * 20.0)  # gravity - counterbalance + J^T f
+    physics = 2.0 * (tau + 20.0) / 40.0 - 1.0
+    residual = out[..., 10:] if mode == "physics_residual" else 0.0
+    assert torch.allclose(recon[..., 7:], physics + residual, atol=1e-5)
+    recon[..., 7:].sum().backward()  # the efforts' error reaches c through the force channels
+    assert c.grad.abs().sum() > 0
+    loss, logs = module._losses(_batch(), "train")
+    assert torch.isfinite(loss)
+
+
+def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
+    from weaklfd.nn.independence import mean_dependence
+
+    torch.manual_seed(0)
+    module = WeakLabelModule(independence_weight=10.0)
+    module.train()
+    batch = {**_batch(), DEMO_ID: torch.tensor([10, 11, 10, 12])}  # two copies of demonstration 10
+    loss, logs = module._losses(batch, "train")
+    assert sorted(module._code_bank) == [10, 11, 12]  # the training step stored the batch's means
+    assert torch.isfinite(loss) and logs["train/dependence"] >= 0
+    mean = torch.randn(3, 8, requires_grad=True)
+    module._code_bank = {100 + k: torch.randn(8) for k in range(20)}
+    bank = torch.stack(list(module._code_bank.values()))
+    term = module._axis_dependence(mean, torch.tensor([1, 2, 3]), update=False)
+    assert torch.allclose(term, mean_dependence(torch.cat([mean, bank])[:, :5]))  # the 5 concept axes only
+    term.backward()
+    assert mean.grad[:, :5].abs().sum() > 0 and mean.grad[:, 5:].abs().sum() == 0
+    with pytest.raises(ValueError, match="independence_weight must be >= 0"):
+        WeakLabelModule(independence_weight=-1.0)
+
+
 @pytest.mark.parametrize("pairing", ["random", "nearest"])
 def test_scene_shuffle_spatial_detach_keeps_the_term_off_the_spatial_axes(pairing):
     batch = _batch(6)
@@ -420,7 +463,7 @@ def test_new_options_are_checked():
         WeakLabelModule(keypoint_weight=1.0)  # the paper's convolutional encoder has no keypoint maps
     with pytest.raises(ValueError, match="scene_shuffle_spatial must be one of train, detach"):
         WeakLabelModule(scene_shuffle_spatial="frozen")
-    with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear"):
+    with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear, physics, physics_residual"):
         WeakLabelModule(scene_to_efforts="additive")
     with pytest.raises(ValueError, match="scene_shuffle_pairing must be one of random, nearest"):
         WeakLabelModule(scene_shuffle_pairing="closest")

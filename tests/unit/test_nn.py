@@ -191,3 +191,24 @@ def test_channels_last_image_encoder_computes_what_the_contiguous_one_does():
     other = ImageEncoder()
     other.load_state_dict({k: v.contiguous() for k, v in enc.state_dict().items()})
     torch.testing.assert_close(other(image), fast, rtol=1e-5, atol=1e-6)
+
+
+def test_pairwise_dependence_is_the_normalised_hsic_and_sees_a_rotation():
+    from weaklfd.nn.independence import mean_dependence, pairwise_dependence
+
+    g = torch.Generator().manual_seed(0)
+    x = torch.randn(50, 2, generator=g, dtype=torch.float64)
+    n = len(x)
+    h = torch.eye(n, dtype=x.dtype) - 1.0 / n  # the naive form: tr(K H L H) with the centring matrix
+
+    def gram(v):
+        d2 = (v[:, None] - v[None, :]).pow(2)
+        return torch.exp(-d2 / (2.0 * d2[d2 > 0].median()))
+
+    k, l = gram(x[:, 0]), gram(x[:, 1])
+    naive = torch.trace(k @ h @ l @ h) / torch.sqrt(torch.trace(k @ h @ k @ h) * torch.trace(l @ h @ l @ h))
+    assert torch.allclose(pairwise_dependence(x)[0, 1], naive)
+    # four clusters (two independent two-valued factors): aligned axes are independent, rotated ones are not
+    f = torch.randint(0, 2, (200, 2), generator=g).double() * 2 - 1 + 0.3 * torch.randn(200, 2, generator=g, dtype=torch.float64)
+    turn = torch.tensor([[math.cos(0.6), -math.sin(0.6)], [math.sin(0.6), math.cos(0.6)]], dtype=torch.float64)
+    assert mean_dependence(f) < 0.02 and mean_dependence(f @ turn.T) > 0.1

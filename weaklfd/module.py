@@ -174,6 +174,14 @@ class WeakLabelModule(L.LightningModule):
             J_v(q)^T f at the decoded (detached) pose: the scene's share of the torques is computed, not
             learned. ``physics_residual``: the same plus a decoded residual per joint (for a real arm's
             model error). On simulated data this is the simulator's own effort model.
+        independence_weight: weight of the concept axes' dependence, the normalised HSIC of every pair of
+            them averaged (:mod:`weaklfd.nn.independence`), over the batch's posterior means and the latest
+            detached mean of every other training demonstration (:meth:`_axis_dependence`). The Gaussian KL
+            does not change under a rotation of the code and a head only asks its axis to separate its
+            labelled demonstrations, so the encoder put hard-and-long presses far out on both the force and
+            the duration axes and hard-and-short ones near the middle (``diagnosis/axis_dependence.txt``);
+            the intents are independent and two-valued, so only unmixed axes are independent.
+        independence_groups: the concept groups whose axes that term reads (at least two); None: all.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -217,6 +225,7 @@ class WeakLabelModule(L.LightningModule):
         scene_shuffle_spatial: str = "train",
         scene_to_efforts: str = "decoder",
         independence_weight: float = 0.0,
+        independence_groups: list[str] | None = None,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -302,6 +311,11 @@ class WeakLabelModule(L.LightningModule):
         spatial = torch.zeros(latent_dim, dtype=torch.bool)
         spatial[[a for a, g in zip(group_axes, self.schema.groups) if g.modality == "spatial"]] = True
         self.register_buffer("spatial_axes", spatial, persistent=False)  # from the schema and group_axes
+        names = [g.name for g in self.schema.groups]
+        unknown = sorted(set(independence_groups or ()) - set(names))
+        if unknown or (independence_groups is not None and len(independence_groups) < 2):
+            raise ValueError(f"independence_groups must name at least two of {', '.join(names)}, got {independence_groups}")
+        self._independent_axes = [a for a, n in zip(group_axes, names) if independence_groups is None or n in independence_groups]
         self.register_buffer("gauss_means", torch.zeros(len(group_sizes), n_labels, latent_dim))
         self.register_buffer("gauss_covariances", torch.eye(latent_dim).repeat(len(group_sizes), n_labels, 1, 1))
         self.register_buffer("gauss_counts", torch.zeros(len(group_sizes), n_labels))
@@ -482,7 +496,7 @@ class WeakLabelModule(L.LightningModule):
         demonstration seen (the bank): a batch of 8 is too few to tell dependence from chance.
         ``update`` then stores the batch's means in the bank (one row per demonstration: its augmented
         copies share it)."""
-        axes = list(self.hparams.group_axes)
+        axes = self._independent_axes
         in_batch = set(demo_id.tolist())
         bank = [v for d, v in self._code_bank.items() if d not in in_batch]
         codes = mean if not bank else torch.cat([mean, torch.stack(bank).to(mean)])

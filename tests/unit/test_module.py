@@ -407,6 +407,12 @@ def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
     assert mean.grad[:, :5].abs().sum() > 0 and mean.grad[:, 5:].abs().sum() == 0
     with pytest.raises(ValueError, match="independence_weight must be >= 0"):
         WeakLabelModule(independence_weight=-1.0)
+    composed = WeakLabelModule(independence_weight=10.0, independence_groups=["force", "duration", "speed"])
+    composed._code_bank = module._code_bank
+    term = composed._axis_dependence(mean, torch.tensor([1, 2, 3]), update=False)
+    assert torch.allclose(term, mean_dependence(torch.cat([mean, bank])[:, 2:5]))  # axes 2-4 only
+    with pytest.raises(ValueError, match="independence_groups must name at least two of lateral, depth, force, duration, speed"):
+        WeakLabelModule(independence_groups=["force", "hardness"])
 
 
 @pytest.mark.parametrize("pairing", ["random", "nearest"])

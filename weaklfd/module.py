@@ -182,6 +182,9 @@ class WeakLabelModule(L.LightningModule):
             the duration axes and hard-and-short ones near the middle (``diagnosis/axis_dependence.txt``);
             the intents are independent and two-valued, so only unmixed axes are independent.
         independence_groups: the concept groups whose axes that term reads (at least two); None: all.
+        independence_spatial: ``train``: that term moves the spatial axes as every other; ``detach``: it reads
+            them detached, so the other axes must become independent of them and they keep their place (at
+            weight 1000 the lateral axis lost the dab's side: ``diagnosis/lateral.txt``).
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -226,6 +229,7 @@ class WeakLabelModule(L.LightningModule):
         scene_to_efforts: str = "decoder",
         independence_weight: float = 0.0,
         independence_groups: list[str] | None = None,
+        independence_spatial: str = "train",
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -261,6 +265,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not independence_weight >= 0:
             raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
+        if independence_spatial not in SHUFFLE_SPATIAL:
+            raise ValueError(f"independence_spatial must be one of {', '.join(SHUFFLE_SPATIAL)}, got {independence_spatial!r}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
         if scene_shuffle_spatial not in SHUFFLE_SPATIAL:
@@ -499,6 +505,8 @@ class WeakLabelModule(L.LightningModule):
         axes = self._independent_axes
         in_batch = set(demo_id.tolist())
         bank = [v for d, v in self._code_bank.items() if d not in in_batch]
+        if self.hparams.independence_spatial == "detach":
+            mean = torch.where(self.spatial_axes, mean.detach(), mean)
         codes = mean if not bank else torch.cat([mean, torch.stack(bank).to(mean)])
         if update:
             for d, m in zip(demo_id.tolist(), mean.detach()):

@@ -402,6 +402,7 @@ def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
     module._code_bank = {100 + k: torch.randn(8) for k in range(20)}
     bank = torch.stack(list(module._code_bank.values()))
     term = module._axis_dependence(mean, torch.tensor([1, 2, 3]), update=False)
+    term_all = term.detach()
     assert torch.allclose(term, mean_dependence(torch.cat([mean, bank])[:, :5]))  # the 5 concept axes only
     term.backward()
     assert mean.grad[:, :5].abs().sum() > 0 and mean.grad[:, 5:].abs().sum() == 0
@@ -413,6 +414,15 @@ def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
     assert torch.allclose(term, mean_dependence(torch.cat([mean, bank])[:, 2:5]))  # axes 2-4 only
     with pytest.raises(ValueError, match="independence_groups must name at least two of lateral, depth, force, duration, speed"):
         WeakLabelModule(independence_groups=["force", "hardness"])
+    with pytest.raises(ValueError, match="independence_spatial must be one of train, detach"):
+        WeakLabelModule(independence_spatial="frozen")
+    kept = WeakLabelModule(independence_weight=10.0, independence_spatial="detach")
+    kept._code_bank = module._code_bank
+    mean.grad = None
+    value = kept._axis_dependence(mean, torch.tensor([1, 2, 3]), update=False)
+    assert torch.allclose(value, term_all)  # the same value
+    value.backward()
+    assert mean.grad[:, :2].abs().sum() == 0 and mean.grad[:, 2:5].abs().sum() > 0  # lateral and depth detached
 
 
 @pytest.mark.parametrize("pairing", ["random", "nearest"])

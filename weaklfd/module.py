@@ -47,7 +47,7 @@ from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTO
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
 SCENE_TO_EFFORTS = ("decoder", "linear", "physics", "physics_residual")  # scene_to_efforts
-SHUFFLE_SPATIAL = ("train", "detach")  # scene_shuffle_spatial
+SPATIAL_MODES = ("train", "detach")  # scene_shuffle_spatial, independence_spatial
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
@@ -265,12 +265,12 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not independence_weight >= 0:
             raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
-        if independence_spatial not in SHUFFLE_SPATIAL:
-            raise ValueError(f"independence_spatial must be one of {', '.join(SHUFFLE_SPATIAL)}, got {independence_spatial!r}")
+        if independence_spatial not in SPATIAL_MODES:
+            raise ValueError(f"independence_spatial must be one of {', '.join(SPATIAL_MODES)}, got {independence_spatial!r}")
         if not scene_shuffle_weight >= 0:
             raise ValueError(f"scene_shuffle_weight must be >= 0, got {scene_shuffle_weight}")
-        if scene_shuffle_spatial not in SHUFFLE_SPATIAL:
-            raise ValueError(f"scene_shuffle_spatial must be one of {', '.join(SHUFFLE_SPATIAL)}, got {scene_shuffle_spatial!r}")
+        if scene_shuffle_spatial not in SPATIAL_MODES:
+            raise ValueError(f"scene_shuffle_spatial must be one of {', '.join(SPATIAL_MODES)}, got {scene_shuffle_spatial!r}")
         if scene_to_efforts not in SCENE_TO_EFFORTS:
             raise ValueError(f"scene_to_efforts must be one of {', '.join(SCENE_TO_EFFORTS)}, got {scene_to_efforts!r}")
         if scene_shuffle_pairing not in SHUFFLE_PAIRINGS:
@@ -418,7 +418,7 @@ class WeakLabelModule(L.LightningModule):
             loss = loss + hp.swap_weight * swap
             logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
         if hp.scene_shuffle_weight > 0 and (hp.scene_shuffle_pairing == "nearest" or len(out["i"]) > 1):
-            c = out["c"] if hp.scene_shuffle_spatial == "train" else torch.where(self.spatial_axes, out["c"].detach(), out["c"])
+            c = self._spatial_axes_as(out["c"], hp.scene_shuffle_spatial)
             if hp.scene_shuffle_pairing == "nearest":
                 shuffled = self._nearest_scene_efforts(c, out["i"], batch, update=stage == "train")
             else:
@@ -496,6 +496,10 @@ class WeakLabelModule(L.LightningModule):
                 self._scene_bank[d] = (key, code)
         return self._efforts_error(c, other, batch[TRAJECTORY], found)
 
+    def _spatial_axes_as(self, code: torch.Tensor, mode: str) -> torch.Tensor:
+        """(B, Z) code with its spatial axes as ``mode`` says: ``train`` as they are, ``detach`` detached."""
+        return code if mode == "train" else torch.where(self.spatial_axes, code.detach(), code)
+
     def _axis_dependence(self, mean: torch.Tensor, demo_id: torch.Tensor, update: bool) -> torch.Tensor:
         """The concept axes' mean pairwise dependence (:func:`weaklfd.nn.independence.mean_dependence`)
         over the batch's posterior means and the latest detached mean of every other training
@@ -505,8 +509,7 @@ class WeakLabelModule(L.LightningModule):
         axes = self._independent_axes
         in_batch = set(demo_id.tolist())
         bank = [v for d, v in self._code_bank.items() if d not in in_batch]
-        if self.hparams.independence_spatial == "detach":
-            mean = torch.where(self.spatial_axes, mean.detach(), mean)
+        mean = self._spatial_axes_as(mean, self.hparams.independence_spatial)
         codes = mean if not bank else torch.cat([mean, torch.stack(bank).to(mean)])
         if update:
             for d, m in zip(demo_id.tolist(), mean.detach()):

@@ -22,7 +22,8 @@ import torch
 def _centred_kernel(x: torch.Tensor) -> torch.Tensor:
     """(n,) values -> (n, n) centred Gaussian Gram matrix, width the median pairwise distance."""
     d2 = (x[:, None] - x[None, :]).pow(2)
-    width2 = d2.detach()[d2.detach() > 0].median() if (d2.detach() > 0).any() else torch.ones((), dtype=x.dtype)
+    apart = d2.detach()[d2.detach() > 0]
+    width2 = apart.median() if len(apart) else torch.ones((), dtype=x.dtype)
     k = torch.exp(-d2 / (2.0 * width2))
     return k - k.mean(0, keepdim=True) - k.mean(1, keepdim=True) + k.mean()
 

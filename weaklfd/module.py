@@ -23,6 +23,8 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
 - ``timing_weight * W``: W, the squared error of when each channel peaks and dips (a softmax over time,
   :func:`timing_loss`) as a fraction of T. The extremes term matches a peak's height, not its time, and
   the speed label is when the press peaks (fast demos reconstructed fast 0.73-0.79 against 0.92).
+- ``label_entropy_weight * H``: H, the heads' entropy on the groups a sample carries no label for
+  (:func:`~weaklfd.nn.heads.unlabelled_entropy`, heads held fixed), summed over groups, averaged over the batch.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, samp
 from weaklfd.errors import TrainingDiverged
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
-from weaklfd.nn.heads import masked_cross_entropy
+from weaklfd.nn.heads import masked_cross_entropy, unlabelled_entropy
 from weaklfd.nn.independence import mean_dependence
 from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
 from weaklfd.nn.physics import FORCE_CHANNELS, PhysicsEfforts
@@ -185,6 +187,12 @@ class WeakLabelModule(L.LightningModule):
         independence_spatial: ``train``: that term moves the spatial axes as every other; ``detach``: it reads
             them detached, so the other axes must become independent of them and they keep their place (at
             weight 1000 the lateral axis lost the dab's side: ``diagnosis/lateral.txt``).
+        label_entropy_weight: weight of the heads' entropy on the groups a demonstration carries no label for
+            (:func:`~weaklfd.nn.heads.unlabelled_entropy`; the heads' parameters held fixed, so only the code
+            moves, away from the head's boundary). A head learns from the fifth of the demonstrations that
+            carry its group's label, and only those were pushed out on its axis: unlabelled dabs right of
+            the cube sat near the middle of the lateral axis, and the decoder took the side from elsewhere
+            (``diagnosis/lateral.txt``); every demonstration has a value in every group. 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -230,6 +238,7 @@ class WeakLabelModule(L.LightningModule):
         independence_weight: float = 0.0,
         independence_groups: list[str] | None = None,
         independence_spatial: str = "train",
+        label_entropy_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -263,6 +272,8 @@ class WeakLabelModule(L.LightningModule):
             raise ValueError(f"timing_temperature must be > 0, got {timing_temperature}")
         if not swap_weight >= 0:
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
+        if not label_entropy_weight >= 0:
+            raise ValueError(f"label_entropy_weight must be >= 0, got {label_entropy_weight}")
         if not independence_weight >= 0:
             raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
         if independence_spatial not in SPATIAL_MODES:
@@ -429,6 +440,11 @@ class WeakLabelModule(L.LightningModule):
             dependence = self._axis_dependence(out["mean"], batch[DEMO_ID], update=stage == "train")
             loss = loss + hp.independence_weight * dependence
             logs.update({f"{stage}/loss": loss, f"{stage}/dependence": dependence})
+        if hp.label_entropy_weight > 0:  # the heads held fixed: a larger head weight cannot make it small
+            frozen = torch.func.functional_call(self.heads, {k: v.detach() for k, v in self.heads.named_parameters()}, (out["c"],))
+            entropy = unlabelled_entropy(frozen, batch[LABELS])
+            loss = loss + hp.label_entropy_weight * entropy
+            logs.update({f"{stage}/loss": loss, f"{stage}/label_entropy": entropy})
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:

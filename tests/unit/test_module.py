@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import lightning as L
 import pytest
 import torch
@@ -423,6 +425,28 @@ def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
     assert torch.allclose(value, term_all)  # the same value
     value.backward()
     assert mean.grad[:, :2].abs().sum() == 0 and mean.grad[:, 2:5].abs().sum() > 0  # lateral and depth detached
+
+
+def test_label_entropy_term_moves_the_code_of_unlabelled_groups_not_the_heads():
+    from weaklfd.nn.heads import unlabelled_entropy
+
+    torch.manual_seed(0)
+    module = WeakLabelModule(gamma=0.0, label_entropy_weight=2.0)
+    batch = _batch()
+    loss, logs = module._losses(batch, "train")
+    expected = unlabelled_entropy(module.heads(logs["_c"]), batch[LABELS])
+    assert torch.allclose(logs["train/label_entropy"], expected)
+    assert 0 < float(expected.detach()) <= 4 * math.log(2) * 1.0001  # 4 unlabelled binary groups per row
+    assert torch.allclose(loss, logs["train/mse"] + 0.1 * logs["train/reg"] + 2.0 * logs["train/label_entropy"])  # beta 0.1
+    module.zero_grad()
+    logs["train/label_entropy"].backward()
+    assert all(p.grad is None or p.grad.abs().sum() == 0 for p in module.heads.parameters())  # heads held fixed
+    assert module.posterior_mlp.net[-1].weight.grad.abs().sum() > 0  # the code moves
+    plain = WeakLabelModule(gamma=0.0)
+    torch.manual_seed(0)
+    assert "train/label_entropy" not in plain._losses(batch, "train")[1]
+    with pytest.raises(ValueError, match="label_entropy_weight must be >= 0"):
+        WeakLabelModule(label_entropy_weight=-1.0)
 
 
 @pytest.mark.parametrize("pairing", ["random", "nearest"])

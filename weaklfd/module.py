@@ -17,11 +17,11 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
   (capped at chance), so c cannot carry what the image shows; the adversary learns its own error;
 - GS-weak: the categoricals' logits get the weak labels' cross-entropy too (``label_logits``);
 - ``peak_weight * P``: P, the squared error of every channel's maximum and minimum over time
-  (:func:`extremes_loss`). The summed MSE weighs a press's peak as one step of 240, so
+  (:func:`~weaklfd.nn.losses.extremes_loss`). The summed MSE weighs a press's peak as one step of 240, so
   reconstructions flatten it, and the force label is its height (``diagnosis/effort_groups.txt``
   in ``results/conditioning``: hard demos reconstructed hard 0.63-0.77 against 0.86).
 - ``timing_weight * W``: W, the squared error of when each channel peaks and dips (a softmax over time,
-  :func:`timing_loss`) as a fraction of T. The extremes term matches a peak's height, not its time, and
+  :func:`~weaklfd.nn.losses.timing_loss`) as a fraction of T. The extremes term matches a peak's height, not its time, and
   the speed label is when the press peaks (fast demos reconstructed fast 0.73-0.79 against 0.92).
 - ``label_entropy_weight * H``: H, the heads' entropy on the groups a sample carries no label for
   (:func:`~weaklfd.nn.heads.unlabelled_entropy`, heads held fixed), summed over groups, averaged over the batch.
@@ -39,12 +39,12 @@ from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, samp
 from weaklfd.errors import TrainingDiverged
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
-from weaklfd.nn.heads import masked_cross_entropy, unlabelled_entropy
-from weaklfd.nn.independence import mean_dependence
-from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
+from weaklfd.loss_terms import LossTerms
+from weaklfd.nn.heads import masked_cross_entropy
+from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.physics import FORCE_CHANNELS, PhysicsEfforts
 from weaklfd.nn.regularizers import _noise
-from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY, task_schema
+from weaklfd.schema import IMAGE, LABELS, N_JOINTS, TRAJECTORY, task_schema
 
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
@@ -53,41 +53,7 @@ SPATIAL_MODES = ("train", "detach")  # scene_shuffle_spatial, independence_spati
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 
-def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
-    """Squared error of (B, 2 * O) predicted object positions against (B, O, 2) segmented ones,
-    summed over coordinates and averaged over the objects that were found (0 if none)."""
-    target = landmarks.reshape(len(landmarks), -1)  # (B, 2 * O), NaN where an object was not found
-    found = torch.isfinite(target)
-    err = torch.where(found, predicted - torch.nan_to_num(target), torch.zeros_like(predicted)).pow(2)
-    return err.sum() / (found.sum() / 2).clamp(min=1)
-
-
-def extremes_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """Squared error of the (B, T, C) reconstructions' per-channel maximum and minimum over time,
-    summed over channels and both extremes, averaged over the batch."""
-    err = (recon.amax(dim=1) - target.amax(dim=1)).pow(2) + (recon.amin(dim=1) - target.amin(dim=1)).pow(2)
-    return err.sum(-1).mean()
-
-
-def soft_extreme_times(x: torch.Tensor, temperature: float = 0.02) -> tuple[torch.Tensor, torch.Tensor]:
-    """(B, T, C) -> the (B, C) times of each channel's maximum and minimum as fractions of T, each the
-    mean time under a softmax over time of the values / ``temperature`` (differentiable argmax/argmin)."""
-    t = torch.linspace(0.0, 1.0, x.shape[1], device=x.device, dtype=x.dtype)[None, :, None]
-    t_max = (torch.softmax(x / temperature, dim=1) * t).sum(1)
-    t_min = (torch.softmax(-x / temperature, dim=1) * t).sum(1)
-    return t_max, t_min
-
-
-def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 0.02) -> torch.Tensor:
-    """Squared error of the (B, T, C) reconstructions' per-channel peak and dip times
-    (:func:`soft_extreme_times`, the target's held fixed), summed over channels and both, averaged over the batch."""
-    r_max, r_min = soft_extreme_times(recon, temperature)
-    with torch.no_grad():
-        t_max, t_min = soft_extreme_times(target, temperature)
-    return ((r_max - t_max).pow(2) + (r_min - t_min).pow(2)).sum(-1).mean()
-
-
-class WeakLabelModule(L.LightningModule):
+class WeakLabelModule(LossTerms, L.LightningModule):
     """Image-conditioned trajectory and label model (CVAE) with weakly supervised latent axes.
 
     Args:
@@ -132,12 +98,12 @@ class WeakLabelModule(L.LightningModule):
             positions (1, the paper: every channel alike). The effort heuristics (force, duration, speed)
             read only the efforts.
         peak_weight: weight of the squared error of each channel's extremes over time
-            (:func:`extremes_loss`); 0 (the paper) adds none.
+            (:func:`~weaklfd.nn.losses.extremes_loss`); 0 (the paper) adds none.
         timing_weight: weight of the squared error of when each channel peaks and dips
-            (:func:`timing_loss`); 0 (the paper) adds none.
+            (:func:`~weaklfd.nn.losses.timing_loss`); 0 (the paper) adds none.
         timing_temperature: softmax temperature of that term, in normalised units (the data span [-1, 1]);
             0.05 was too soft to see a long press's slight decay over its hold, 0.02 saw it (more-scenes study).
-        swap_weight: weight of a consistency term on recombined codes (:meth:`_swap_consistency`): each
+        swap_weight: weight of a consistency term on recombined codes (:meth:`~weaklfd.loss_terms.LossTerms._swap_consistency`): each
             concept axis of c is shuffled across the batch on its own, the recombined code is decoded in
             each demonstration's scene, and the re-encoded trajectory must give back the shuffled values on
             those axes. It asks the decoder to honour every concept axis whatever the others hold (a
@@ -153,7 +119,7 @@ class WeakLabelModule(L.LightningModule):
         scene_shuffle_pairing: which other scene the scene-shuffle term decodes each c in. ``random``: a
             random permutation of the batch. ``nearest``: the demonstration whose objects' segmented
             positions are nearest to the row's, among the batch and the latest image code of every
-            training demonstration seen (:meth:`_nearest_scene_codes`; another demonstration, never the
+            training demonstration seen (:meth:`~weaklfd.loss_terms.LossTerms._nearest_scene_codes`; another demonstration, never the
             row's own). A nearby scene puts the arm in nearly the same pose, so the own efforts are a
             nearly unbiased target there, while a decoder that tells demonstrations apart by i is
             still contradicted by its neighbour.
@@ -178,7 +144,7 @@ class WeakLabelModule(L.LightningModule):
             model error). On simulated data this is the simulator's own effort model.
         independence_weight: weight of the concept axes' dependence, the normalised HSIC of every pair of
             them averaged (:mod:`weaklfd.nn.independence`), over the batch's posterior means and the latest
-            detached mean of every other training demonstration (:meth:`_axis_dependence`). The Gaussian KL
+            detached mean of every other training demonstration (:meth:`~weaklfd.loss_terms.LossTerms._axis_dependence`). The Gaussian KL
             does not change under a rotation of the code and a head only asks its axis to separate its
             labelled demonstrations, so the encoder put hard-and-long presses far out on both the force and
             the duration axes and hard-and-short ones near the middle (``diagnosis/axis_dependence.txt``);
@@ -404,47 +370,7 @@ class WeakLabelModule(L.LightningModule):
         hp = self.hparams
         loss = hp.alpha * recon + hp.beta * out["reg"] + hp.gamma * ce
         logs = {f"{stage}/loss": loss, f"{stage}/mse": mse, f"{stage}/reg": out["reg"], f"{stage}/ce": ce}
-        if hp.scene_weight > 0:
-            scene = scene_loss(self.scene_head(out["i"]), batch[LANDMARKS])
-            loss = loss + hp.scene_weight * scene
-            logs.update({f"{stage}/loss": loss, f"{stage}/scene": scene})
-        if hp.keypoint_weight > 0:
-            keypoints = keypoint_loss(out["log_attention"], batch[LANDMARKS])
-            loss = loss + hp.keypoint_weight * keypoints
-            logs.update({f"{stage}/loss": loss, f"{stage}/keypoints": keypoints})
-        if hp.position_adversary > 0:
-            adversary, encoder_term = self._position_adversary(out["c"], batch[LANDMARKS])
-            loss = loss + adversary + hp.position_adversary * encoder_term
-            logs.update({f"{stage}/loss": loss, f"{stage}/position_from_c": adversary})
-        if hp.peak_weight > 0:
-            peak = extremes_loss(out["recon"], batch[TRAJECTORY])
-            loss = loss + hp.peak_weight * peak
-            logs.update({f"{stage}/loss": loss, f"{stage}/peak": peak})
-        if hp.timing_weight > 0:
-            timing = timing_loss(out["recon"], batch[TRAJECTORY], hp.timing_temperature)
-            loss = loss + hp.timing_weight * timing
-            logs.update({f"{stage}/loss": loss, f"{stage}/timing": timing})
-        if hp.swap_weight > 0 and len(out["i"]) > 1:
-            swap = self._swap_consistency(out["c"], out["i"], self._noise(f"{stage}_swap", batch_idx))
-            loss = loss + hp.swap_weight * swap
-            logs.update({f"{stage}/loss": loss, f"{stage}/swap": swap})
-        if hp.scene_shuffle_weight > 0 and (hp.scene_shuffle_pairing == "nearest" or len(out["i"]) > 1):
-            c = self._spatial_axes_as(out["c"], hp.scene_shuffle_spatial)
-            if hp.scene_shuffle_pairing == "nearest":
-                shuffled = self._nearest_scene_efforts(c, out["i"], batch, update=stage == "train")
-            else:
-                shuffled = self._scene_shuffled_efforts(c, out["i"], batch[TRAJECTORY], self._noise(f"{stage}_shuffle", batch_idx))
-            loss = loss + hp.scene_shuffle_weight * shuffled
-            logs.update({f"{stage}/loss": loss, f"{stage}/scene_shuffle": shuffled})
-        if hp.independence_weight > 0:
-            dependence = self._axis_dependence(out["mean"], batch[DEMO_ID], update=stage == "train")
-            loss = loss + hp.independence_weight * dependence
-            logs.update({f"{stage}/loss": loss, f"{stage}/dependence": dependence})
-        if hp.label_entropy_weight > 0:  # the heads held fixed: a larger head weight cannot make it small
-            frozen = torch.func.functional_call(self.heads, {k: v.detach() for k, v in self.heads.named_parameters()}, (out["c"],))
-            entropy = unlabelled_entropy(frozen, batch[LABELS])
-            loss = loss + hp.label_entropy_weight * entropy
-            logs.update({f"{stage}/loss": loss, f"{stage}/label_entropy": entropy})
+        loss = self._optional_terms(out, batch, stage, batch_idx, loss, logs)
         if len(out["i"]) > 1:  # a constant image code (the model ignores the scene) shows as ~0
             logs[f"{stage}/image_code_std"] = out["i"].detach().std(0).mean()
         if "tau" in out:
@@ -452,97 +378,6 @@ class WeakLabelModule(L.LightningModule):
         pred = torch.stack([lg.argmax(-1) for lg in out["logits"]], dim=1)  # (B, G)
         self.metrics[f"{stage}_acc"].update(pred, batch[LABELS])
         return loss, {**logs, "_c": out["c"]}
-
-    def _swap_consistency(self, c: torch.Tensor, i: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """Squared error, summed over the concept axes and averaged over the batch, between recombined
-        codes and their re-encoding. Each concept axis of c (detached: the target is what the code
-        says, not something to move) is permuted across the batch on its own, so a row mixes, say,
-        one demonstration's force with another's duration; it is decoded with the row's own image code
-        (detached: this term does not shape the scene code), the trajectory encoded again, and the
-        regulariser's posterior draw of it compared with the recombined values on those axes."""
-        axes = list(self.hparams.group_axes)
-        mixed = c.detach().clone()
-        for a in axes:
-            mixed[:, a] = mixed[torch.randperm(len(c), generator=generator).to(c.device), a]
-        i = i.detach()
-        made = self.decode(mixed, i)
-        again = self.regularizer.posterior(*self._posterior(i, made), 1, self.global_step, generator)[:, 0]
-        return (again[:, axes] - mixed[:, axes]).pow(2).sum(-1).mean()
-
-    def _scene_shuffled_efforts(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """The efforts' squared error, summed over time and channels and averaged over the batch, of
-        each row's c decoded with another row's image code (a random permutation of the batch, which
-        may leave a row its own; i detached): the efforts must come from c, not from which scene the
-        demonstration was in."""
-        perm = torch.randperm(len(c), generator=generator).to(c.device)
-        return self._efforts_error(c, i.detach()[perm], target)
-
-    def _efforts_error(self, c: torch.Tensor, i: torch.Tensor, target: torch.Tensor, found: torch.Tensor | None = None) -> torch.Tensor:
-        """The squared error of the efforts of ``decode(c, i)`` against ``target``'s, summed over time and
-        channels and averaged over the batch, or over the rows of the (B,) mask ``found`` (0 if none)."""
-        err = (self.decode(c, i)[..., N_JOINTS:] - target[..., N_JOINTS:]).pow(2).sum(dim=(1, 2))
-        return err.mean() if found is None else (err * found).sum() / found.sum().clamp(min=1)
-
-    def _nearest_scene_codes(self, i: torch.Tensor, landmarks: torch.Tensor, demo_id: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(B, I) image codes, (B, O, 2) objects' positions, (B,) demo ids -> for each row the detached
-        image code of the nearest other demonstration's scene (squared distance of the objects'
-        positions), among the batch's rows and the bank of every training demonstration's latest code,
-        and a (B,) mask of the rows that have one (none where a position is NaN, or no other demonstration is known)."""
-        own = landmarks.reshape(len(landmarks), -1)
-        keys, codes, ids = own, i.detach(), demo_id
-        if self._scene_bank:
-            in_batch = set(demo_id.tolist())
-            bank_ids = [d for d in self._scene_bank if d not in in_batch]  # the batch holds the newer code
-            if bank_ids:
-                keys = torch.cat([keys, torch.stack([self._scene_bank[d][0] for d in bank_ids]).to(keys)])
-                codes = torch.cat([codes, torch.stack([self._scene_bank[d][1] for d in bank_ids]).to(codes)])
-                ids = torch.cat([ids, torch.tensor(bank_ids, dtype=ids.dtype, device=ids.device)])
-        dist = torch.nan_to_num((own[:, None, :] - keys[None, :, :]).pow(2).sum(-1), nan=float("inf"))
-        dist = dist.masked_fill(demo_id[:, None] == ids[None, :], float("inf"))  # never the row's own demonstration
-        best, at = dist.min(dim=1)
-        return codes[at], torch.isfinite(best)
-
-    def _nearest_scene_efforts(self, c: torch.Tensor, i: torch.Tensor, batch: dict, update: bool) -> torch.Tensor:
-        """The efforts' squared error, summed over time and channels and averaged over the rows that have
-        a neighbour (0 if none), of each row's c decoded with the image code of the nearest other
-        demonstration's scene (:meth:`_nearest_scene_codes`); ``update`` then stores the batch's codes in the bank."""
-        other, found = self._nearest_scene_codes(i, batch[LANDMARKS], batch[DEMO_ID])
-        if update:
-            for d, key, code in zip(batch[DEMO_ID].tolist(), batch[LANDMARKS].reshape(len(i), -1).detach(), i.detach()):
-                self._scene_bank[d] = (key, code)
-        return self._efforts_error(c, other, batch[TRAJECTORY], found)
-
-    def _spatial_axes_as(self, code: torch.Tensor, mode: str) -> torch.Tensor:
-        """(B, Z) code with its spatial axes as ``mode`` says: ``train`` as they are, ``detach`` detached."""
-        return code if mode == "train" else torch.where(self.spatial_axes, code.detach(), code)
-
-    def _axis_dependence(self, mean: torch.Tensor, demo_id: torch.Tensor, update: bool) -> torch.Tensor:
-        """The concept axes' mean pairwise dependence (:func:`weaklfd.nn.independence.mean_dependence`)
-        over the batch's posterior means and the latest detached mean of every other training
-        demonstration seen (the bank): a batch of 8 is too few to tell dependence from chance.
-        ``update`` then stores the batch's means in the bank (one row per demonstration: its augmented
-        copies share it)."""
-        axes = self._independent_axes
-        in_batch = set(demo_id.tolist())
-        bank = [v for d, v in self._code_bank.items() if d not in in_batch]
-        mean = self._spatial_axes_as(mean, self.hparams.independence_spatial)
-        codes = mean if not bank else torch.cat([mean, torch.stack(bank).to(mean)])
-        if update:
-            for d, m in zip(demo_id.tolist(), mean.detach()):
-                self._code_bank[d] = m
-        return mean_dependence(codes[:, axes]) if len(codes) > 2 else mean.sum() * 0.0
-
-    def _position_adversary(self, c: torch.Tensor, landmarks: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """The adversary's error predicting the objects' positions from c (it descends this, c held
-        fixed), and the encoder's term (c descends it, the adversary held fixed): minus that error,
-        capped at the error of always predicting the mean, so c stops at carrying no position
-        rather than being pushed to huge values (an uncapped reversal diverged: loss 1e12 by epoch 2)."""
-        adversary_error = scene_loss(self.adversary(c.detach()), landmarks)
-        frozen = torch.func.functional_call(self.adversary, {k: v.detach() for k, v in self.adversary.named_parameters()}, (c,))
-        target = landmarks.reshape(len(landmarks), -1)
-        # chance: always predicting the mean of the positions that were found (an unseen object is NaN)
-        chance = scene_loss(torch.nan_to_num(target.nanmean(0, keepdim=True)).expand_as(target), landmarks).detach()
-        return adversary_error, -torch.minimum(scene_loss(frozen, landmarks), chance)
 
     def _log(self, logs: dict, batch_size: int) -> None:
         """Accumulate a step's values for their epoch means (logged by ``_log_epoch_means``).

@@ -171,7 +171,7 @@ def _scene_batch(b: int = 6) -> dict:
 
 
 def test_scene_loss_and_position_adversary_enter_the_loss_and_ignore_unseen_objects():
-    from weaklfd.module import scene_loss
+    from weaklfd.nn.losses import scene_loss
 
     torch.manual_seed(0)
     module = WeakLabelModule(scene_weight=5.0, position_adversary=2.0, image_encoder="keypoints")
@@ -208,7 +208,7 @@ def test_the_adversary_cap_is_the_variance_of_the_objects_that_were_found():
 
 
 def test_the_extremes_loss_sees_a_flattened_peak_that_the_mse_barely_sees():
-    from weaklfd.module import extremes_loss
+    from weaklfd.nn.losses import extremes_loss
 
     target = torch.zeros(2, 240, 14)
     target[:, 118:122, 8] = 1.0  # a four-step press on one effort channel
@@ -220,7 +220,7 @@ def test_the_extremes_loss_sees_a_flattened_peak_that_the_mse_barely_sees():
 
 
 def test_the_timing_loss_sees_a_late_peak_that_the_extremes_loss_does_not():
-    from weaklfd.module import extremes_loss, timing_loss
+    from weaklfd.nn.losses import extremes_loss, timing_loss
 
     target = torch.zeros(2, 240, 14)
     target[:, 58:62, 8] = 1.0  # a press peaking at step 60 (fast: the heuristic's bound is 80)

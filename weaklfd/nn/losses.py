@@ -1,0 +1,43 @@
+"""Loss terms on reconstructions and scene codes, beyond the paper's MSE, KL and CE (each off by default).
+
+Used by :class:`weaklfd.module.WeakLabelModule` (``scene_weight``, ``position_adversary``, ``peak_weight``,
+``timing_weight``); shapes: B batch, T time, C channels, O objects.
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
+    """Squared error of (B, 2 * O) predicted object positions against (B, O, 2) segmented ones,
+    summed over coordinates and averaged over the objects that were found (0 if none)."""
+    target = landmarks.reshape(len(landmarks), -1)  # (B, 2 * O), NaN where an object was not found
+    found = torch.isfinite(target)
+    err = torch.where(found, predicted - torch.nan_to_num(target), torch.zeros_like(predicted)).pow(2)
+    return err.sum() / (found.sum() / 2).clamp(min=1)
+
+
+def extremes_loss(recon: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Squared error of the (B, T, C) reconstructions' per-channel maximum and minimum over time,
+    summed over channels and both extremes, averaged over the batch."""
+    err = (recon.amax(dim=1) - target.amax(dim=1)).pow(2) + (recon.amin(dim=1) - target.amin(dim=1)).pow(2)
+    return err.sum(-1).mean()
+
+
+def soft_extreme_times(x: torch.Tensor, temperature: float = 0.02) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T, C) -> the (B, C) times of each channel's maximum and minimum as fractions of T, each the
+    mean time under a softmax over time of the values / ``temperature`` (differentiable argmax/argmin)."""
+    t = torch.linspace(0.0, 1.0, x.shape[1], device=x.device, dtype=x.dtype)[None, :, None]
+    t_max = (torch.softmax(x / temperature, dim=1) * t).sum(1)
+    t_min = (torch.softmax(-x / temperature, dim=1) * t).sum(1)
+    return t_max, t_min
+
+
+def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 0.02) -> torch.Tensor:
+    """Squared error of the (B, T, C) reconstructions' per-channel peak and dip times
+    (:func:`soft_extreme_times`, the target's held fixed), summed over channels and both, averaged over the batch."""
+    r_max, r_min = soft_extreme_times(recon, temperature)
+    with torch.no_grad():
+        t_max, t_min = soft_extreme_times(target, temperature)
+    return ((r_max - t_max).pow(2) + (r_min - t_min).pow(2)).sum(-1).mean()

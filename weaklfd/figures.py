@@ -234,12 +234,14 @@ def model_figures(ckpt: str | Path, data: str | Path, out_dir: str | Path, seed:
 
 
 def study_figures(task: str, summary: dict, runs_by_variant: dict, data: str | Path, out_dir: str | Path) -> list[Path]:
-    """The study's charts, and each variant's traversals and label Gaussians (its first seed)."""
+    """The study's charts, and each variant's traversals and label Gaussians (its first seed that has a
+    checkpoint: a recorded run of a fresh clone has none)."""
     from weaklfd.reproduce import PAPER_NAMES
 
     out_dir = Path(out_dir)
     paths = [composition_chart(summary, out_dir / "composition.png"), single_label_chart(summary, out_dir / "single_labels.png")]
     for variant, runs in runs_by_variant.items():
+        runs = [r for r in runs if r.last_ckpt.is_file()]
         if runs:
             run = min(runs, key=lambda r: r.seed)
             paths += model_figures(run.last_ckpt, data, out_dir, prefix=f"{variant}_", title=f"{PAPER_NAMES.get(variant, variant)} seed {run.seed}: ")

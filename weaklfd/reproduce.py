@@ -14,7 +14,10 @@ Trainings are the recipes run as they are (``weaklfd fit --config recipes/...``)
 settings passed as command-line overrides (epochs, seed, logger folder): a finished run (its
 last.ckpt holds the asked-for epochs) is reused, an interrupted one resumed from its last.ckpt,
 and an evaluation whose metrics.json matches the checkpoint's hash and the settings is reused, so
-a rerun after everything finished only rewrites the tables and figures.
+a rerun after everything finished only rewrites the tables and figures. Checkpoints are not
+committed: in a fresh clone a run whose metrics.json holds the asked-for epochs and settings is
+*recorded*, summarised from that file and left alone (``--reevaluate`` trains it again), so seeds can
+be added to a committed study without losing or retraining the others.
 """
 
 from __future__ import annotations
@@ -140,6 +143,22 @@ def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, draws
     ] + flags
 
 
+def evaluation_is_recorded(run: Run, epochs: int, num: int, eval_seed: int, draws: dict | None = None) -> bool:
+    """The run has no last.ckpt (checkpoints are not committed: a fresh clone of a committed study) but
+    its metrics.json is of a checkpoint of these epochs, evaluated with these settings."""
+    if run.last_ckpt.is_file() or not run.metrics_path.is_file():
+        return False
+    try:
+        metrics = read_metrics(run.metrics_path)
+    except WeakLFDError:
+        return False
+    return (
+        metrics.get("num") == num and metrics.get("seed") == eval_seed
+        and changed_draws(metrics) == changed_draws(draws or {})
+        and metrics.get("model", {}).get("epoch") == epochs
+    )
+
+
 def evaluation_is_current(run: Run, num: int, eval_seed: int, draws: dict | None = None) -> bool:
     """The run's metrics.json exists, is of its current last.ckpt, and used these settings."""
     if not run.metrics_path.is_file() or not run.last_ckpt.is_file():
@@ -225,7 +244,12 @@ def _last_line(path: Path) -> str:
 def prepare(
     run: Run, epochs: int, data: str | Path, num: int, eval_seed: int, reevaluate: bool, train: bool, draws: dict | None = None
 ) -> tuple[str, Job | None]:
-    """What a run needs: ("reuse" | "resume" | "train" | "evaluate" | "current" | "missing", its job)."""
+    """What a run needs: ("reuse" | "resume" | "train" | "evaluate" | "current" | "recorded" | "missing", its job).
+
+    ``recorded``: no checkpoint, but a metrics.json of these epochs and settings (a committed study in a
+    fresh clone): summarised as it is, never deleted or retrained, unless ``reevaluate``."""
+    if not reevaluate and evaluation_is_recorded(run, epochs, num, eval_seed, draws):
+        return "recorded", None
     done = run.epochs_done()
     if done > epochs:
         raise ReproduceError(f"run {run.run_dir} has {done} epochs, more than the {epochs} asked; use another --out or --epochs {done}")

@@ -115,6 +115,30 @@ def test_other_draws_evaluate_again_and_are_recorded(name, value, study, dataset
     assert code == 0 and "start" not in cap.out
 
 
+def test_a_fresh_clone_keeps_recorded_runs_and_adds_seeds(study, dataset_dir, recipes, capsys, tmp_path):
+    out, _ = study
+    copy = tmp_path / "clone"
+    shutil.copytree(out, copy, ignore=shutil.ignore_patterns("checkpoints"))  # checkpoints are not committed
+    recorded = (copy / "eval" / "vae_weak" / "seed_0" / "metrics.json").read_text()
+    code, cap = _reproduce(copy, dataset_dir, recipes, capsys)  # training allowed, figures on
+    assert code == 0, cap.err
+    assert re.search(r"vae_weak/seed_0\s+recorded", cap.out) and "start" not in cap.out  # nothing retrained
+    assert (copy / "eval" / "vae_weak" / "seed_0" / "metrics.json").read_text() == recorded
+    assert (copy / "runs" / "vae_weak" / "seed_0" / "metrics.csv").is_file()  # the run's record is not deleted
+    assert json.loads((copy / "metrics.json").read_text())["variants"]["vae_weak"]["runs"] == 1
+    args = ["reproduce", "--out", str(copy), "--epochs", "1", "--seeds", "0", "1", "--variants", "vae_weak", "--data", str(dataset_dir),
+            "--num", "2", "--recipes", str(recipes), "--no-figures"]
+    code = main(args)
+    cap = capsys.readouterr()
+    assert code == 0, cap.err
+    assert re.search(r"vae_weak/seed_0\s+recorded", cap.out) and re.search(r"vae_weak/seed_1\s+train", cap.out)
+    summary = json.loads((copy / "metrics.json").read_text())
+    assert summary["seeds"] == [0, 1] and summary["variants"]["vae_weak"]["runs"] == 2  # the new seed pooled with the recorded one
+    code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-figures", "--reevaluate")
+    assert code == 0 and re.search(r"vae_weak/seed_0\s+train", cap.out)  # --reevaluate trains a recorded run again
+    assert (copy / "runs" / "vae_weak" / "seed_0" / "checkpoints" / "last.ckpt").is_file()
+
+
 def test_fewer_epochs_than_trained_is_one_line(study, dataset_dir, recipes, capsys, tmp_path):
     out, _ = study
     copy = tmp_path / "d"

@@ -39,7 +39,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", default=None, help="torch threads per run (default: cores / jobs)")
     p.add_argument("--recipes", default=None, help="recipes folder (default ./recipes)")
     p.add_argument("--no-train", action="store_true", help="only evaluate and summarise the runs that are finished")
-    p.add_argument("--reevaluate", action="store_true", help="evaluate again even where metrics.json is current")
+    p.add_argument("--reevaluate", action="store_true", help="evaluate again even where metrics.json is current (a recorded run, one without its checkpoint, is trained again)")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(run=run)
 

@@ -38,7 +38,7 @@ from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.disentanglement import disentanglement_scores
 from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroids
-from weaklfd.provenance import sha256_file, variant_name
+from weaklfd.provenance import data_fingerprint, environment, sha256_file, variant_name
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import COMPOSED_GROUPS, N_JOINTS, SIM_PREFIX, TaskSchema
 
@@ -389,6 +389,8 @@ def evaluate_model(
     return {
         "task": schema.task,
         "model": model_info,
+        "data": data_fingerprint(data, schema.task),
+        "environment": environment(),  # of this evaluation (in a reproduce study, the machine that trained it too)
         "single": single,
         "composition": by_sampler[DEFAULT_SAMPLER],
         "sampler": DEFAULT_SAMPLER,

@@ -34,3 +34,27 @@ def variant_name(hparams: dict) -> str:
     name = str((hparams.get("regularizer") or {}).get("class_path", "")).rpartition(".")[2]
     family = FAMILIES.get(name, name.lower() or "unknown")
     return family + ("_weak" if float(hparams.get("gamma", 0.0)) > 0 else "")
+
+
+def data_fingerprint(data: str | Path, task: str) -> dict:
+    """``{"path", "sha256": {file: hex}}`` of one task's files in a local dataset folder (its parquet
+    splits and JSON metadata), so a result names the exact data it was computed from."""
+    folder = Path(data) / task
+    files = sorted(p for p in folder.glob("*") if p.suffix in (".parquet", ".json")) if folder.is_dir() else []
+    return {"path": str(data), "sha256": {p.name: sha256_file(p) for p in files}}
+
+
+def environment() -> dict:
+    """The library versions and CPU kernel level a result was computed with. The same seed and data
+    give the same digits only where these match: a fresh machine and venv gave another epoch-0 loss
+    (1321.02 against 1301.29) for the same recipe, seed and data bytes."""
+    import platform
+
+    import lightning
+    import numpy
+    import torch
+
+    return {
+        "python": platform.python_version(), "torch": torch.__version__, "lightning": lightning.__version__,
+        "numpy": numpy.__version__, "machine": platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+    }

@@ -26,12 +26,18 @@ def metrics(smoke_ckpt, dataset_dir, tmp_path_factory):
     return _strict_load(out / "metrics.json"), out
 
 
-def test_metrics_json_has_the_issue_shape(metrics):
+def test_metrics_json_has_the_issue_shape(metrics, dataset_dir):
     m, _ = metrics
     assert {"task", "model", "single", "composition", "disentanglement", "reconstruction_mse", "num", "scenes", "seed"} <= set(m)
     assert m["task"] == "dabbing" and m["num"] == 3 and m["scenes"] == 5 and m["seed"] == 0
     assert {"variant", "recipe", "epoch", "checkpoint_sha256"} <= set(m["model"])
     assert m["model"]["variant"] == "vae_weak" and m["model"]["epoch"] == 2 and len(m["model"]["checkpoint_sha256"]) == 64
+    from weaklfd.provenance import sha256_file
+
+    shas = m["data"]["sha256"]  # the exact data: each of the task's files by its hash
+    assert m["data"]["path"] == str(dataset_dir) and "test-00000-of-00001.parquet" in shas and "stats.json" in shas
+    assert shas["test-00000-of-00001.parquet"] == sha256_file(dataset_dir / "dabbing" / "test-00000-of-00001.parquet")
+    assert m["environment"]["torch"] == torch.__version__ and m["environment"]["cpu_capability"]
     assert set(m["single"]) == LABELS
     for label, r in m["single"].items():
         assert {"acc_mean", "acc_std", "mae"} <= set(r)

@@ -1,6 +1,8 @@
 # Experiment (2026-12-19, session 26): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2) with
 # label_entropy_weight 100, at 30 epochs, seeds 0-2, against default_30epochs: the heads' entropy on the groups a demonstration carries
 # no label for is penalised (heads held fixed), so unlabelled demonstrations sit on their side of every concept axis too (section 15).
+# The checkpoints and the model figures (traversals, label Gaussians) were lost when session 26's machine was shut down; session 27 regenerated
+# tables.md and the summary figures from the recorded metrics.json (reproduce --no-train).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_entropy100_30epochs --recipes results/conditioning/default_entropy100_30epochs/recipes \
 #     --variants vae_weak --seeds 0 1 2 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
 seed_everything: 0

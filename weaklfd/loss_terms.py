@@ -1,7 +1,7 @@
 """The optional loss terms of :class:`~weaklfd.module.WeakLabelModule` beyond the paper's loss (each off
 by default; the Args of the module say what each is for and what was measured): the scene head and the
 position adversary, the keypoint, peak and timing terms, the swap consistency, the scene shuffle, the
-concept axes' independence and the heads' entropy on unlabelled groups.
+concept axes' independence, the heads' entropy on unlabelled groups and the dab moved with the cube.
 
 A mixin: the methods read the module's hyper-parameters, heads, decoder and banks.
 """
@@ -13,7 +13,7 @@ import torch
 from weaklfd.nn.heads import unlabelled_entropy
 from weaklfd.nn.independence import mean_dependence
 from weaklfd.nn.keypoints import keypoint_loss
-from weaklfd.nn.losses import extremes_loss, scene_loss, timing_loss
+from weaklfd.nn.losses import dab_landmarks, extremes_loss, scene_loss, timing_loss
 from weaklfd.schema import DEMO_ID, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY
 
 
@@ -65,7 +65,27 @@ class LossTerms:
             entropy = unlabelled_entropy(frozen, batch[LABELS])
             loss = loss + hp.label_entropy_weight * entropy
             logs.update({f"{stage}/loss": loss, f"{stage}/label_entropy": entropy})
+        if hp.transport_weight > 0 and len(out["i"]) > 1:
+            transport = self._transported_dab(out["c"], out["i"], batch, self._noise(f"{stage}_transport", batch_idx))
+            loss = loss + hp.transport_weight * transport
+            logs.update({f"{stage}/loss": loss, f"{stage}/transport": transport})
         return loss
+
+    def _transported_dab(self, c: torch.Tensor, i: torch.Tensor, batch: dict, generator: torch.Generator) -> torch.Tensor:
+        """The squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
+        cubes were both found, 0 if none) of the dab of each row's c decoded with another row's image code
+        (a random permutation of the batch, which may leave a row its own; i detached) against the row's
+        own dab moved with the cube: its demonstration's dab, minus its cube, plus the other scene's cube.
+        Where the dab lies relative to the cube must then come from c, not from which scene it is."""
+        perm = torch.randperm(len(c), generator=generator).to(c.device)
+        made = dab_landmarks(self.denormalize(self.decode(c, i.detach()[perm]))[0], *self._dab_geometry)
+        with torch.no_grad():
+            own = dab_landmarks(self.denormalize(batch[TRAJECTORY])[0], *self._dab_geometry)
+        cube = batch[LANDMARKS][:, 0].to(made)
+        target = own - cube + cube[perm]
+        found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
+        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
+        return err[found].mean() if found.any() else c.sum() * 0.0
 
     def _swap_consistency(self, c: torch.Tensor, i: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         """Squared error, summed over the concept axes and averaged over the batch, between recombined

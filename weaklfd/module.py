@@ -25,6 +25,8 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
   the speed label is when the press peaks (fast demos reconstructed fast 0.73-0.79 against 0.92).
 - ``label_entropy_weight * H``: H, the heads' entropy on the groups a sample carries no label for
   (:func:`~weaklfd.nn.heads.unlabelled_entropy`, heads held fixed), summed over groups, averaged over the batch.
+- ``transport_weight * D``: D, the squared error of the dab decoded from a sample's c in another sample's
+  scene against the sample's own dab moved with the cube (:meth:`~weaklfd.loss_terms.LossTerms._transported_dab`).
 """
 
 from __future__ import annotations
@@ -44,9 +46,12 @@ from weaklfd.nn.heads import masked_cross_entropy
 from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.physics import FORCE_CHANNELS, PhysicsEfforts
 from weaklfd.nn.regularizers import _noise
+from weaklfd.robot.camera import Kinect2Camera
+from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import IMAGE, LABELS, N_JOINTS, TRAJECTORY, task_schema
 
-STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle")  # append only: an index seeds a stream
+STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle",
+          "train_transport", "val_transport", "test_transport")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
 SCENE_TO_EFFORTS = ("decoder", "linear", "physics", "physics_residual")  # scene_to_efforts
 SPATIAL_MODES = ("train", "detach")  # scene_shuffle_spatial, independence_spatial
@@ -159,6 +164,15 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             carry its group's label, and only those were pushed out on its axis: unlabelled dabs right of
             the cube sat near the middle of the lateral axis, and the decoder took the side from elsewhere
             (``diagnosis/lateral.txt``); every demonstration has a value in every group. 0 (the paper) adds none.
+        transport_weight: weight of the dab moved with the cube (dabbing only;
+            :meth:`~weaklfd.loss_terms.LossTerms._transported_dab`): each demonstration's c is decoded with
+            another demonstration's image code (a random permutation of the batch, i detached), and the
+            decoded dab (the tool's lowest point, in the image) must sit where the demonstration's own dab
+            sits relative to its cube, relative to the other scene's cube (squared error in the landmarks'
+            [-1, 1] units). With one demonstration per scene the decoder could take the dab's side from
+            which scene it is in, and c then held no side at all (``diagnosis/lateral_probe.txt``: the side
+            read from c by nearest neighbours at chance while the reconstructions had it right); this
+            asks c to carry where the dab is relative to the cube. 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -205,6 +219,7 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         independence_groups: list[str] | None = None,
         independence_spatial: str = "train",
         label_entropy_weight: float = 0.0,
+        transport_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -240,6 +255,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             raise ValueError(f"swap_weight must be >= 0, got {swap_weight}")
         if not label_entropy_weight >= 0:
             raise ValueError(f"label_entropy_weight must be >= 0, got {label_entropy_weight}")
+        if not transport_weight >= 0 or (transport_weight > 0 and task != "dabbing"):
+            raise ValueError(f"transport_weight must be >= 0, and is for dabbing (got {transport_weight}, task {task!r})")
         if not independence_weight >= 0:
             raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
         if independence_spatial not in SPATIAL_MODES:
@@ -310,6 +327,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         # demo id -> detached posterior mean (Z,) of its latest training sample: the rest of the
         # sample independence_weight measures the concept axes' dependence on; not in checkpoints
         self._code_bank: dict[int, torch.Tensor] = {}
+        if transport_weight > 0:  # the dab's pixel, as the heuristics find it (the default arm and camera)
+            self._dab_geometry = (PR2Arm(dtype=torch.float32), Kinect2Camera())
 
     # ----------------------------------------------------------------------------- model
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -1,7 +1,7 @@
 """Loss terms on reconstructions and scene codes, beyond the paper's MSE, KL and CE (each off by default).
 
 Used by :class:`weaklfd.module.WeakLabelModule` (``scene_weight``, ``position_adversary``, ``peak_weight``,
-``timing_weight``); shapes: B batch, T time, C channels, O objects.
+``timing_weight``, ``transport_weight``); shapes: B batch, T time, C channels, O objects.
 """
 
 from __future__ import annotations
@@ -41,3 +41,24 @@ def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 
     with torch.no_grad():
         t_max, t_min = soft_extreme_times(target, temperature)
     return ((r_max - t_max).pow(2) + (r_min - t_min).pow(2)).sum(-1).mean()
+
+
+def dab_landmarks(positions: torch.Tensor, arm, camera) -> torch.Tensor:
+    """(B, T, 7) joint positions (rad) -> (B, 2) the dab, the tool's lowest point, in the image in the
+    landmarks' units ([-1, 1], -1 the first pixel and 1 the last), differentiable in the positions (the
+    lowest step is chosen without gradient). ``arm``: a :class:`~weaklfd.robot.kinematics.PR2Arm`;
+    ``camera``: a :class:`~weaklfd.robot.camera.Kinect2Camera`.
+
+    Example:
+        >>> from weaklfd.robot.camera import Kinect2Camera
+        >>> from weaklfd.robot.kinematics import PR2Arm
+        >>> q = torch.zeros(2, 5, 7, requires_grad=True)
+        >>> uv = dab_landmarks(q, PR2Arm(dtype=torch.float32), Kinect2Camera())
+        >>> tuple(uv.shape), uv.requires_grad
+        ((2, 2), True)
+    """
+    tool = arm.tool_position(positions)  # (B, T, 3)
+    lowest = tool[..., 2].detach().argmin(dim=1)
+    uv, _ = camera.project(tool[torch.arange(len(tool)), lowest])
+    size = torch.tensor([camera.width - 1.0, camera.height - 1.0], dtype=uv.dtype)
+    return (uv / size * 2 - 1).to(positions.dtype)

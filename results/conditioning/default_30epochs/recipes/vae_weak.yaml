@@ -1,8 +1,8 @@
 # Experiment (2026-12-18, session 23): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2)
-# at 30 epochs, seeds 0-5 (2 and 3 added in session 24, 4 and 5 in session 26 on a fresh machine and venv): the baseline of the 30-epoch studies of section 12 (default_swap10_30epochs,
+# at 30 epochs, seeds 0-3 (2 and 3 added in session 24): the baseline of the 30-epoch studies of section 12 (default_swap10_30epochs,
 # default_shuffle1_30epochs, default_shuffle03_30epochs), which add one term each to this recipe.
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_30epochs --recipes results/conditioning/default_30epochs/recipes \
-#     --variants vae_weak --seeds 0 1 2 3 4 5 --epochs 30 --num 200 --data weak-label-lfd --jobs 2 --threads 1
+#     --variants vae_weak --seeds 0 1 2 3 --epochs 30 --num 200 --data weak-label-lfd --jobs 2 --threads 1
 seed_everything: 0
 run_name: default_30epochs-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

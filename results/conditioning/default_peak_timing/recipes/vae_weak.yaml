@@ -1,8 +1,8 @@
 # Experiment (2026-12-18, session 25): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2) with peak_weight 100 and
-# timing_weight 10 (section 4's terms, never measured with this recipe), at 100 epochs, seeds 0 and 1 (seed 2 was not run: time), against the default's three seeds (paper_sized_default_pan010_icode2); at 30 epochs (default_peak_timing_30epochs) the control
+# timing_weight 10 (section 4's terms, never measured with this recipe), at 100 epochs, seeds 0-2 (seed 2 run in session 27 on another machine, 978 s), against the default's three seeds (paper_sized_default_pan010_icode2); at 30 epochs (default_peak_timing_30epochs) the control
 # of default_indep1000_peak_timing_30epochs, which adds the independence term to this (section 14).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_peak_timing --recipes results/conditioning/default_peak_timing/recipes \
-#     --variants vae_weak --seeds 0 1 --num 200 --data weak-label-lfd --jobs 2 --threads 1
+#     --variants vae_weak --seeds 0 1 2 --num 200 --data weak-label-lfd --jobs 2 --threads 1
 seed_everything: 0
 run_name: default_peak_timing-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

@@ -47,6 +47,7 @@ from weaklfd.nn.keypoints import KeypointImageEncoder
 from weaklfd.nn.physics import FORCE_CHANNELS, PhysicsEfforts
 from weaklfd.nn.regularizers import _noise
 from weaklfd.robot.camera import Kinect2Camera
+from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import IMAGE, LABELS, N_JOINTS, TRAJECTORY, task_schema
 
@@ -328,7 +329,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         # sample independence_weight measures the concept axes' dependence on; not in checkpoints
         self._code_bank: dict[int, torch.Tensor] = {}
         if transport_weight > 0:  # the dab's pixel, as the heuristics find it (the default arm and camera)
-            self._dab_geometry = (PR2Arm(dtype=torch.float32), Kinect2Camera())
+            arm = PR2Arm(dtype=torch.float32)
+            self._dab_geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
 
     # ----------------------------------------------------------------------------- model
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

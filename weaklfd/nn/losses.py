@@ -43,11 +43,13 @@ def timing_loss(recon: torch.Tensor, target: torch.Tensor, temperature: float = 
     return ((r_max - t_max).pow(2) + (r_min - t_min).pow(2)).sum(-1).mean()
 
 
-def dab_landmarks(positions: torch.Tensor, arm, camera) -> torch.Tensor:
+def dab_landmarks(positions: torch.Tensor, arm, camera, search=None) -> torch.Tensor:
     """(B, T, 7) joint positions (rad) -> (B, 2) the dab, the tool's lowest point, in the image in the
-    landmarks' units ([-1, 1], -1 the first pixel and 1 the last), differentiable in the positions (the
-    lowest step is chosen without gradient). ``arm``: a :class:`~weaklfd.robot.kinematics.PR2Arm`;
-    ``camera``: a :class:`~weaklfd.robot.camera.Kinect2Camera`.
+    landmarks' units ([-1, 1], -1 the first pixel and 1 the last), differentiable in the positions of the
+    lowest step (found without gradient). ``arm``: a :class:`~weaklfd.robot.kinematics.PR2Arm`;
+    ``camera``: a :class:`~weaklfd.robot.camera.Kinect2Camera`; ``search``: forward kinematics of the same
+    arm that finds the lowest step (a :class:`~weaklfd.robot.fast_fk.SerialArmKinematics` is ~8x faster
+    than the arm's own over B x T poses); None: the arm's.
 
     Example:
         >>> from weaklfd.robot.camera import Kinect2Camera
@@ -57,8 +59,8 @@ def dab_landmarks(positions: torch.Tensor, arm, camera) -> torch.Tensor:
         >>> tuple(uv.shape), uv.requires_grad
         ((2, 2), True)
     """
-    tool = arm.tool_position(positions)  # (B, T, 3)
-    lowest = tool[..., 2].detach().argmin(dim=1)
-    uv, _ = camera.project(tool[torch.arange(len(tool)), lowest])
+    with torch.no_grad():
+        lowest = (search or arm).tool_position(positions.detach())[..., 2].argmin(dim=1)  # (B,)
+    uv, _ = camera.project(arm.tool_position(positions[torch.arange(len(positions)), lowest]))
     size = torch.tensor([camera.width - 1.0, camera.height - 1.0], dtype=uv.dtype)
     return (uv / size * 2 - 1).to(positions.dtype)

@@ -1,5 +1,5 @@
 # Experiment (2026-12-19, session 26): the default vae_weak recipe (recipes/vae_weak.yaml, image_code_dim 2) with
-# independence_weight 1000, peak_weight 100 and timing_weight 10, at 100 epochs, seeds 0-2, against the default's three seeds
+# independence_weight 1000, peak_weight 100 and timing_weight 10, at 100 epochs, seeds 0-2 (seed 0 in session 26 on an AVX512 machine, seeds 1 and 2 in session 27 on an AVX2 one: 1033 and 950 s), against the default's three seeds
 # (paper_sized_default_pan010_icode2) and default_peak_timing; at 30 epochs (default_indep1000_peak_timing_30epochs) it composed best
 # of every 30-epoch recipe (0.64) but lost the lateral axis and the scene (section 14).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_indep1000_peak_timing --recipes results/conditioning/default_indep1000_peak_timing/recipes \

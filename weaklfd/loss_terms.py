@@ -66,19 +66,24 @@ class LossTerms:
             loss = loss + hp.label_entropy_weight * entropy
             logs.update({f"{stage}/loss": loss, f"{stage}/label_entropy": entropy})
         if hp.transport_weight > 0 and len(out["i"]) > 1:
-            transport = self._transported_dab(out["c"], out["i"], batch, self._noise(f"{stage}_transport", batch_idx))
+            transport = self._transported_dab(out["i"], batch, self._noise(f"{stage}_transport", batch_idx))
             loss = loss + hp.transport_weight * transport
             logs.update({f"{stage}/loss": loss, f"{stage}/transport": transport})
         return loss
 
-    def _transported_dab(self, c: torch.Tensor, i: torch.Tensor, batch: dict, generator: torch.Generator) -> torch.Tensor:
+    def _transported_dab(self, i: torch.Tensor, batch: dict, generator: torch.Generator) -> torch.Tensor:
         """The squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
-        cubes were both found, 0 if none) of the dab of each row's c decoded with another row's image code
-        (a random permutation of the batch, which may leave a row its own; i detached) against the row's
-        own dab moved with the cube: its demonstration's dab, minus its cube, plus the other scene's cube.
-        Where the dab lies relative to the cube must then come from c, not from which scene it is."""
+        cubes were both found, 0 if none) of the dab of each row's posterior mean decoded with another
+        row's image code (a random permutation of the batch, which may leave a row its own) against the
+        row's own dab moved with the cube: its demonstration's dab, minus its cube, plus the other scene's
+        cube. Where the dab lies relative to the cube must then come from c, not from which scene it is.
+        The image code is detached everywhere here, in the posterior too: the posterior was this term's
+        only path to the image encoder, and with it open the scene loss stalled (0.04 at epoch 24 in
+        two of three 30-epoch seeds, against 0.003-0.010 without the term)."""
+        i = i.detach()
+        c, _ = self._posterior(i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=generator).to(c.device)
-        made = dab_landmarks(self.denormalize(self.decode(c, i.detach()[perm]))[0], *self._dab_geometry)
+        made = dab_landmarks(self.denormalize(self.decode(c, i[perm]))[0], *self._dab_geometry)
         with torch.no_grad():
             own = dab_landmarks(self.denormalize(batch[TRAJECTORY])[0], *self._dab_geometry)
         cube = batch[LANDMARKS][:, 0].to(made)

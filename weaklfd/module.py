@@ -166,8 +166,9 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             the cube sat near the middle of the lateral axis, and the decoder took the side from elsewhere
             (``diagnosis/lateral.txt``); every demonstration has a value in every group. 0 (the paper) adds none.
         transport_weight: weight of the dab moved with the cube (dabbing only;
-            :meth:`~weaklfd.loss_terms.LossTerms._transported_dab`): each demonstration's c is decoded with
-            another demonstration's image code (a random permutation of the batch, i detached), and the
+            :meth:`~weaklfd.loss_terms.LossTerms._transported_dab`): each demonstration's posterior mean is
+            decoded with another demonstration's image code (a random permutation of the batch; i detached,
+            in the posterior too), and the
             decoded dab (the tool's lowest point, in the image) must sit where the demonstration's own dab
             sits relative to its cube, relative to the other scene's cube (squared error in the landmarks'
             [-1, 1] units). With one demonstration per scene the decoder could take the dab's side from

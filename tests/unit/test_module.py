@@ -549,23 +549,26 @@ def test_transport_term_asks_for_the_own_dab_moved_with_the_other_scenes_cube():
     batch[LANDMARKS] = torch.rand(6, 1, 2, generator=torch.Generator().manual_seed(3)) * 2 - 1
     batch[LANDMARKS][5] = float("nan")  # a cube not found: its row and the row paired with it are left out
     module = WeakLabelModule(gamma=0.0, transport_weight=2.0)
-    generator = module._noise("train_transport", 0)
     perm = torch.randperm(6, generator=module._noise("train_transport", 0))
-    c = torch.randn(6, 8, requires_grad=True)
-    module.decode = lambda code, i: batch[TRAJECTORY] + 0.0 * code.sum()  # every c decoded as its own demonstration
-    term = module._transported_dab(c, torch.zeros(6, 4), batch, generator)
+    i = torch.randn(6, 4, requires_grad=True)
+    real_decode = module.decode
+    module.decode = lambda code, image_code: batch[TRAJECTORY] + 0.0 * code.sum()  # every code decoded as its own demonstration
+    term = module._transported_dab(i, batch, module._noise("train_transport", 0))
     cube = batch[LANDMARKS][:, 0]
     shift = (cube - cube[perm]).pow(2).sum(-1)  # the own dab, not moved with the cube, misses by the cubes' distance
     assert torch.allclose(term, shift[torch.isfinite(shift)].mean())
-    del module.decode  # the real decoder: the term trains it and c, not the image code it is given (detached)
+    module.decode = real_decode  # the real decoder: the term trains it and the trajectory's code, never the image code
     torch.manual_seed(0)
     loss, logs = module._losses(batch, "train")
     assert torch.allclose(loss, logs["train/mse"] + 0.1 * logs["train/reg"] + 2.0 * logs["train/transport"])  # beta 0.1
-    i = torch.randn(6, 4, requires_grad=True)
     module.zero_grad()
-    module._transported_dab(c, i, batch, module._noise("train_transport", 0)).backward()
-    assert c.grad.abs().sum() > 0 and i.grad is None
-    assert sum(p.grad.abs().sum() for p in module.decoder.parameters() if p.grad is not None) > 0
+    logs["train/transport"].backward()
+
+    def grads(part: torch.nn.Module) -> float:
+        return float(sum(p.grad.abs().sum() for p in part.parameters() if p.grad is not None))
+
+    assert grads(module.decoder) > 0 and grads(module.trajectory_encoder) > 0
+    assert grads(module.image_encoder) == 0
     own = dab_landmarks(module.denormalize(batch[TRAJECTORY])[0], *module._dab_geometry)
     assert own.shape == (6, 2) and torch.isfinite(own).all()
     with pytest.raises(ValueError, match="transport_weight must be >= 0, and is for dabbing"):

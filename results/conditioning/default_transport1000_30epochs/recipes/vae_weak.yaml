@@ -2,6 +2,9 @@
 # transport_weight 1000, at 30 epochs, seeds 0-2, against default_30epochs: each demonstration's c is decoded in another
 # scene of the batch and its dab must keep its place relative to the cube (section 15). lateral_probe showed c holding no
 # side at all (5-NN at chance) while the reconstructions had it right: the decoder took the side from the scene.
+# This ran the term's first form, in which the posterior read the image code undetached (the term could move the image
+# encoder through c): the scene loss stalled in seeds 1 and 2. The term now detaches it there too; the study with that form
+# is default_transport1000b_30epochs (same recipe). Seed 0 also found the lowest step with the slower kinematics (same dabs).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_transport1000_30epochs --recipes results/conditioning/default_transport1000_30epochs/recipes \
 #     --variants vae_weak --seeds 0 1 2 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
 seed_everything: 0

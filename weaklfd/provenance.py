@@ -44,17 +44,32 @@ def data_fingerprint(data: str | Path, task: str) -> dict:
     return {"path": str(data), "sha256": {p.name: sha256_file(p) for p in files}}
 
 
+# what builds the data or the model besides torch: their versions go into metrics.json too (read from
+# the installed distributions, nothing imported)
+PACKAGES = ("datasets", "pyarrow", "pillow", "opencv-python-headless", "pytorch-kinematics", "torchmetrics",
+            "scikit-learn")
+
+
 def environment() -> dict:
     """The library versions and CPU kernel level a result was computed with. The same seed and data
     give the same digits only where these match: a fresh machine and venv gave another epoch-0 loss
-    (1321.02 against 1301.29) for the same recipe, seed and data bytes."""
+    (1321.02 against 1301.29) for the same recipe, seed and data bytes, and another fresh venv built
+    other training-split bytes from the same simulator seed (results/conditioning/README.md, section 15)."""
     import platform
+    from importlib import metadata
 
     import lightning
     import numpy
     import torch
 
+    def version(name: str) -> str | None:
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+
     return {
         "python": platform.python_version(), "torch": torch.__version__, "lightning": lightning.__version__,
         "numpy": numpy.__version__, "machine": platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+        "packages": {name: version(name) for name in PACKAGES},
     }

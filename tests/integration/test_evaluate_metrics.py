@@ -38,6 +38,9 @@ def test_metrics_json_has_the_issue_shape(metrics, dataset_dir):
     assert m["data"]["path"] == str(dataset_dir) and "test-00000-of-00001.parquet" in shas and "stats.json" in shas
     assert shas["test-00000-of-00001.parquet"] == sha256_file(dataset_dir / "dabbing" / "test-00000-of-00001.parquet")
     assert m["environment"]["torch"] == torch.__version__ and m["environment"]["cpu_capability"]
+    from importlib.metadata import version
+
+    assert m["environment"]["packages"]["pyarrow"] == version("pyarrow")  # what wrote and read the parquet bytes
     assert set(m["single"]) == LABELS
     for label, r in m["single"].items():
         assert {"acc_mean", "acc_std", "mae"} <= set(r)

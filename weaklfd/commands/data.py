@@ -159,7 +159,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
     p = actions.add_parser("build", help="simulate the datasets and write the folder")
     p.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help="dataset folder to create")
-    p.add_argument("--seed", type=seed_type, default=0, help="simulator seed, 0 .. 2**32-1 (same seed, same bytes)")
+    p.add_argument("--seed", type=seed_type, default=0,
+                   help="simulator seed, 0 .. 2**32-1 (same seed, same bytes on one machine and venv; "
+                        "a fresh one has built other training-split bytes)")
     p.add_argument("--task", action="append", choices=tasks, help="config to build (repeatable; default: all)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing folder once the new one is complete")
     p.add_argument("--variability", choices=VARIABILITIES, default=VARIABILITIES[0],

@@ -3,6 +3,8 @@
 # scene of the batch and its dab must keep its place relative to the cube (section 15). lateral_probe showed c holding no
 # side at all (5-NN at chance) while the reconstructions had it right: the decoder took the side from the scene.
 # The term's second form: the image code detached in the posterior too (default_transport1000_30epochs ran the first).
+# Seed 0 ran in session 27 (AVX2 machine, training split sha256 25f2f675), seeds 1 and 2 in session 28 (AVX512, fresh venv,
+# training split bc98a92e from the same simulator seed: metrics.json names each; fits 480 and 481 s beside each other).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_transport1000b_30epochs --recipes results/conditioning/default_transport1000b_30epochs/recipes \
 #     --variants vae_weak --seeds 0 1 2 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
 seed_everything: 0

@@ -2,6 +2,8 @@
 # peak_weight 100 and timing_weight 10; at 100 epochs it composed best, 0.67 (0.11), but lost the lateral side: `right` 0.62,
 # lateral purity 0.68) with transport_weight 1000, at 100 epochs, seeds 0-2: the dab moved with the cube asks c to keep the
 # side, which lateral_probe found the decoder taking from the scene instead (section 15).
+# Run in session 28 (AVX512 machine, fresh venv, training split sha256 bc98a92e): seeds 0 and 1 beside each other and CI
+# (fits 2756 and 2760 s), seed 2 beside the 100-epoch clean-build fits (2164 s).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_indep1000_peak_timing_transport1000 --recipes results/conditioning/default_indep1000_peak_timing_transport1000/recipes \
 #     --variants vae_weak --seeds 0 1 2 --num 200 --data weak-label-lfd --jobs 1 --threads 1
 seed_everything: 0

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch
 
-from weaklfd.metrics import HeuristicLabeler
 from weaklfd.schema import JOINT_NAMES, T_STEPS, task_schema
 
 TASKS = ("dabbing", "pouring")

@@ -61,7 +61,7 @@ def diagnose(ckpt: str, data: str) -> None:
     for l, word in enumerate(s.groups[lateral].labels):
         rows = train.true_labels[:, lateral] == l
         print(line(f"training demos, true `{word}`", demo[rows]))
-        print(line(f"their reconstructions (posterior mean)", recon[rows]))
+        print(line("their reconstructions (posterior mean)", recon[rows]))
         print(f"  {'posterior c' + str(axis) + ', true `' + word + '`':48s} mean {float(mean[rows, axis].mean()):+.2f}, std {float(mean[rows, axis].std()):.2f}; "
               f"label Gaussian mean {float(m.gauss_means[lateral, l, axis]):+.2f}, std {float(m.gauss_covariances[lateral, l, axis, axis].sqrt()):.2f}")
 

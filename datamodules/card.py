@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
-from importlib import metadata
 from pathlib import Path
 from string import Template
 from typing import Any
@@ -21,6 +20,7 @@ from datasets.splits import SplitDict, SplitInfo
 from huggingface_hub import DatasetCardData
 
 from weaklfd.metrics.heuristics import DabbingThresholds, PouringThresholds
+from weaklfd.provenance import package_version
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
 
 TEMPLATE = Path(__file__).parent / "templates" / "dataset_card.md"
@@ -208,10 +208,7 @@ def render_card(
     """
     if source not in SOURCES:
         raise ValueError(f"unknown card source {source!r}; expected one of {', '.join(SOURCES)}")
-    try:
-        version = metadata.version("weaklfd")
-    except metadata.PackageNotFoundError:
-        version = "unknown"
+    version = package_version("weaklfd", "unknown")
     simulated = source == "simulated"
     thresholds = DEFAULT_HEURISTIC_THRESHOLDS if heuristic_thresholds is None else heuristic_thresholds
     tasks = list(summaries)

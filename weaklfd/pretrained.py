@@ -29,7 +29,6 @@ import os
 import re
 import shutil
 import tempfile
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +37,7 @@ import torch
 from huggingface_hub import ModelHubMixin, hf_hub_download
 
 from weaklfd.errors import WeakLFDError
-from weaklfd.provenance import sha256_file, variant_name
+from weaklfd.provenance import package_version, sha256_file, variant_name
 from weaklfd.schema import IMAGE_SIZE, TaskSchema
 from weaklfd.spec import parse_spec, spec_to_indices
 from weaklfd.trajectories import GeneratedTrajectories
@@ -72,10 +71,7 @@ class PretrainedError(WeakLFDError, ValueError):
 
 
 def _version() -> str:
-    try:
-        return metadata.version("weaklfd")
-    except metadata.PackageNotFoundError:
-        return "unknown"
+    return package_version("weaklfd", "unknown")
 
 
 def _module_hparams(hparams: dict) -> dict:

@@ -7,6 +7,7 @@ One definition for ``metrics.json`` (:mod:`weaklfd.evaluation`), exports and car
 from __future__ import annotations
 
 import hashlib
+from importlib import metadata
 from pathlib import Path
 
 FAMILIES = {"GaussianKL": "vae", "AdversarialUniform": "aae", "GumbelSoftmaxGroups": "gs"}  # regulariser -> variant
@@ -44,6 +45,19 @@ def data_fingerprint(data: str | Path, task: str) -> dict:
     return {"path": str(data), "sha256": {p.name: sha256_file(p) for p in files}}
 
 
+def package_version(name: str, missing: str | None = None) -> str | None:
+    """The installed distribution's version, or ``missing`` where it is not installed.
+
+    Example:
+        >>> package_version("no-such-distribution", "unknown")
+        'unknown'
+    """
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return missing
+
+
 # what builds the data or the model besides torch: their versions go into metrics.json too (read from
 # the installed distributions, nothing imported)
 PACKAGES = ("datasets", "pyarrow", "pillow", "opencv-python-headless", "pytorch-kinematics", "torchmetrics",
@@ -56,20 +70,13 @@ def environment() -> dict:
     (1321.02 against 1301.29) for the same recipe, seed and data bytes, and another fresh venv built
     other training-split bytes from the same simulator seed (results/conditioning/README.md, section 15)."""
     import platform
-    from importlib import metadata
 
     import lightning
     import numpy
     import torch
 
-    def version(name: str) -> str | None:
-        try:
-            return metadata.version(name)
-        except metadata.PackageNotFoundError:
-            return None
-
     return {
         "python": platform.python_version(), "torch": torch.__version__, "lightning": lightning.__version__,
         "numpy": numpy.__version__, "machine": platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
-        "packages": {name: version(name) for name in PACKAGES},
+        "packages": {name: package_version(name) for name in PACKAGES},
     }

@@ -82,7 +82,12 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         scene_weight: weight of an auxiliary loss that makes the image code predict the objects'
             segmented pixel positions (a linear head on i); 0 (the paper) adds no head.
         image_code_norm: standardise the image code over the batch (a BatchNorm without affine parameters at
-            the image encoder's output; running statistics in evaluation), so i cannot stay small. In 13 of
+            the image encoder's output), so i cannot stay small. Its evaluation statistics are the mean and
+            variance of the code over every training sample, recomputed with the epoch's final weights after
+            its last batch (:meth:`refresh_image_code_statistics`), not BatchNorm's moving average: the raw
+            code's std is ~3e-4 around a mean of ~0.05, so the moving average's lag alone put the validation
+            scene loss at 0.17 and 4.9 where the recomputed statistics give 0.0008 and 0.0004 (two 30-epoch
+            checkpoints, ``results/conditioning/README.md``, section 16). In 13 of
             the 18 runs of the six-variant study the scene loss stayed at chance past epoch 5 (to epoch 8-41,
             or all 100) while i's std was 0.03-0.10 at epoch 2, although the keypoints already tracked the
             cube. With it every seed's scene loss fell below 0.02 by epoch 2-4, but the compositions did not
@@ -468,6 +473,44 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             self.log_dict(per_label)
             self.log(f"{stage}/acc", torch.tensor(list(per_label.values())).mean())
         metric.reset()
+
+    @torch.no_grad()
+    def refresh_image_code_statistics(self, dataset, batch_size: int = 64) -> None:
+        """Set ``image_code_norm``'s evaluation statistics to the unbiased mean and variance of the raw
+        image code over every sample of ``dataset`` (augmented copies included, as training sees them),
+        with the current weights. Not ``torch.optim.swa_utils.update_bn``: it averages per-batch
+        variances, and a DemoDataset's copy-major order puts a few demonstrations in each batch."""
+        if not self.hparams.image_code_norm:
+            return
+        encoder, norm = self.image_encoder
+        was_training = encoder.training
+        encoder.eval()
+        loader = torch.utils.data.DataLoader(dataset, batch_size=batch_size)
+        codes = torch.cat([encoder(batch[IMAGE].to(self.device)) for batch in loader]).double()
+        encoder.train(was_training)
+        norm.running_mean.copy_(codes.mean(0))
+        norm.running_var.copy_(codes.var(0) if len(codes) > 1 else torch.ones_like(norm.running_var))
+        self._image_code_statistics_step = self.global_step
+
+    def _refresh_image_code_statistics_if_stale(self) -> None:
+        trainer = self._trainer
+        if not self.hparams.image_code_norm or trainer is None or trainer.state.fn != "fit":
+            return
+        if getattr(self, "_image_code_statistics_step", None) == self.global_step:
+            return
+        dataset = getattr(trainer.train_dataloader, "dataset", None)
+        if dataset is None and trainer.datamodule is not None:
+            dataset = getattr(trainer.datamodule, "train_set", None)
+        if dataset is not None:
+            self.refresh_image_code_statistics(dataset)
+
+    def on_train_batch_end(self, outputs, batch, batch_idx: int) -> None:
+        last = self.trainer.is_last_batch or 0 < self.trainer.max_steps <= self.global_step
+        if last:  # before validation, the epoch-end callbacks and the checkpoints
+            self._refresh_image_code_statistics_if_stale()
+
+    def on_validation_epoch_start(self) -> None:  # a validation that is not at an epoch's end
+        self._refresh_image_code_statistics_if_stale()
 
     def on_train_epoch_end(self) -> None:
         # before the checkpoint callbacks (Lightning runs them after this hook): no NaN weights in last.ckpt

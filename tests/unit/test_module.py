@@ -496,6 +496,23 @@ def test_image_code_norm_standardises_i_in_training_and_uses_running_statistics_
     assert torch.isfinite(single["i"]).all() and single["recon"].shape == (1, 240, 14)
 
 
+def test_image_code_norm_evaluates_with_the_codes_statistics_over_the_training_samples(datamodule):
+    torch.manual_seed(0)
+    module = WeakLabelModule(image_encoder="keypoints", image_code_dim=2, scene_weight=1.0, image_code_norm=True)
+    _fit_steps(module, datamodule, steps=3)  # fewer steps than an epoch: the max_steps end refreshes them
+    encoder, norm = module.image_encoder
+    with torch.no_grad():
+        raw = torch.cat([encoder(b[IMAGE]) for b in torch.utils.data.DataLoader(datamodule.train_set, batch_size=32)])
+    # a moving average of 3 batches (momentum 0.1) would be ~0.27 of the batches' means and ~0.73 + 0.27 var
+    assert torch.allclose(norm.running_mean, raw.mean(0), rtol=1e-4, atol=1e-7)
+    assert torch.allclose(norm.running_var, raw.var(0), rtol=1e-3) and norm.momentum == 0.1
+    module.eval()
+    with torch.no_grad():
+        i = module.image_encoder(datamodule.train_set.images.float() / 255.0)
+    expected_std = (raw.var(0) / (raw.var(0) + norm.eps)).sqrt()  # BatchNorm's eps floors a tiny variance
+    assert torch.allclose(i.mean(0), torch.zeros(2), atol=1e-3) and torch.allclose(i.std(0), expected_std, rtol=2e-2)
+
+
 def test_new_options_are_checked():
     with pytest.raises(ValueError, match="scene_shuffle_weight must be >= 0"):
         WeakLabelModule(scene_shuffle_weight=-1.0)

@@ -1,7 +1,7 @@
 """The optional loss terms of :class:`~weaklfd.module.WeakLabelModule` beyond the paper's loss (each off
 by default; the Args of the module say what each is for and what was measured): the scene head and the
 position adversary, the keypoint, peak and timing terms, the swap consistency, the scene shuffle, the
-concept axes' independence, the heads' entropy on unlabelled groups and the dab moved with the cube.
+concept axes' independence, the heads' entropy on unlabelled groups, and the dab and the press moved to another scene.
 
 A mixin: the methods read the module's hyper-parameters, heads, decoder and banks.
 """
@@ -65,32 +65,51 @@ class LossTerms:
             entropy = unlabelled_entropy(frozen, batch[LABELS])
             loss = loss + hp.label_entropy_weight * entropy
             logs.update({f"{stage}/loss": loss, f"{stage}/label_entropy": entropy})
-        if hp.transport_weight > 0 and len(out["i"]) > 1:
-            transport = self._transported_dab(out["i"], batch, self._noise(f"{stage}_transport", batch_idx))
-            loss = loss + hp.transport_weight * transport
-            logs.update({f"{stage}/loss": loss, f"{stage}/transport": transport})
+        if (hp.transport_weight > 0 or hp.press_transport_weight > 0) and len(out["i"]) > 1:
+            terms = self._transported(out["i"], batch, self._noise(f"{stage}_transport", batch_idx))
+            for name, weight in (("transport", hp.transport_weight), ("press_transport", hp.press_transport_weight)):
+                if name in terms:
+                    loss = loss + weight * terms[name]
+                    logs.update({f"{stage}/loss": loss, f"{stage}/{name}": terms[name]})
         return loss
 
-    def _transported_dab(self, i: torch.Tensor, batch: dict, generator: torch.Generator) -> torch.Tensor:
-        """The squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
-        cubes were both found, 0 if none) of the dab of each row's posterior mean decoded with another
-        row's image code (a random permutation of the batch, which may leave a row its own) against the
-        row's own dab moved with the cube: its demonstration's dab, minus its cube, plus the other scene's
-        cube. Where the dab lies relative to the cube must then come from c, not from which scene it is.
+    def _transported(self, i: torch.Tensor, batch: dict, generator: torch.Generator) -> dict[str, torch.Tensor]:
+        """Each row's posterior mean decoded with another row's image code (a random permutation of the
+        batch, which may leave a row its own), and what that trajectory must keep of the row's own
+        demonstration: ``transport`` (when ``transport_weight`` > 0), the squared error (landmark units,
+        [-1, 1]; summed over u and v, averaged over the rows whose cubes were both found, 0 if none) of
+        its dab against the row's own dab moved with the cube (its demonstration's dab, minus its cube,
+        plus the other scene's cube), so where the dab lies relative to the cube comes from c, not from
+        which scene it is; ``press_transport`` (when ``press_transport_weight`` > 0), the squared error of
+        the force the tool applies (:meth:`~weaklfd.nn.physics.PhysicsEfforts.contact_force`, in units of
+        20 N, summed over time and x, y, z, averaged over the batch) against the demonstration's own, so
+        the press comes from c too: the efforts themselves differ from scene to scene with the pose (the
+        scene-shuffle term's bias), the force does not.
         The image code is detached everywhere here, in the posterior too: the posterior was this term's
         only path to the image encoder, and with it open the scene loss stalled (0.04 at epoch 24 in
         two of three 30-epoch seeds, against 0.003-0.010 without the term)."""
         i = i.detach()
         c, _ = self._posterior(i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=generator).to(c.device)
-        made = dab_landmarks(self.denormalize(self.decode(c, i[perm]))[0], *self._dab_geometry)
-        with torch.no_grad():
-            own = dab_landmarks(self.denormalize(batch[TRAJECTORY])[0], *self._dab_geometry)
-        cube = batch[LANDMARKS][:, 0].to(made)
-        target = own - cube + cube[perm]
-        found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
-        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
-        return err[found].mean() if found.any() else c.sum() * 0.0
+        positions, efforts = self.denormalize(self.decode(c, i[perm]))
+        own_positions, own_efforts = self.denormalize(batch[TRAJECTORY])
+        terms = {}
+        if self.hparams.transport_weight > 0:
+            made = dab_landmarks(positions, *self._dab_geometry)
+            with torch.no_grad():
+                own = dab_landmarks(own_positions, *self._dab_geometry)
+            cube = batch[LANDMARKS][:, 0].to(made)
+            target = own - cube + cube[perm]
+            found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
+            err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
+            terms["transport"] = err[found].mean() if found.any() else c.sum() * 0.0
+        if self.hparams.press_transport_weight > 0:
+            physics = self._press_physics
+            with torch.no_grad():
+                own_force = physics.contact_force(own_positions, own_efforts)
+            err = (physics.contact_force(positions, efforts) - own_force) / physics.force_scale
+            terms["press_transport"] = err.pow(2).sum(dim=(1, 2)).mean()
+        return terms
 
     def _swap_consistency(self, c: torch.Tensor, i: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
         """Squared error, summed over the concept axes and averaged over the batch, between recombined

@@ -26,7 +26,9 @@ each off by default so the paper's recipes (``recipes/paper/``) are the paper's 
 - ``label_entropy_weight * H``: H, the heads' entropy on the groups a sample carries no label for
   (:func:`~weaklfd.nn.heads.unlabelled_entropy`, heads held fixed), summed over groups, averaged over the batch.
 - ``transport_weight * D``: D, the squared error of the dab decoded from a sample's c in another sample's
-  scene against the sample's own dab moved with the cube (:meth:`~weaklfd.loss_terms.LossTerms._transported_dab`).
+  scene against the sample's own dab moved with the cube (:meth:`~weaklfd.loss_terms.LossTerms._transported`).
+- ``press_transport_weight * F``: F, the squared error of the force the tool applies in that trajectory (solved from its
+  efforts through the PR2 arm's torque model) against the sample's own.
 """
 
 from __future__ import annotations
@@ -171,7 +173,7 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             the cube sat near the middle of the lateral axis, and the decoder took the side from elsewhere
             (``diagnosis/lateral.txt``); every demonstration has a value in every group. 0 (the paper) adds none.
         transport_weight: weight of the dab moved with the cube (dabbing only;
-            :meth:`~weaklfd.loss_terms.LossTerms._transported_dab`): each demonstration's posterior mean is
+            :meth:`~weaklfd.loss_terms.LossTerms._transported`): each demonstration's posterior mean is
             decoded with another demonstration's image code (a random permutation of the batch; i detached,
             in the posterior too), and the
             decoded dab (the tool's lowest point, in the image) must sit where the demonstration's own dab
@@ -180,6 +182,14 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             which scene it is in, and c then held no side at all (``diagnosis/lateral_probe.txt``: the side
             read from c by nearest neighbours at chance while the reconstructions had it right); this
             asks c to carry where the dab is relative to the cube. 0 (the paper) adds none.
+        press_transport_weight: weight of the press moved to another scene (dabbing only; the same decode
+            as ``transport_weight``'s, :meth:`~weaklfd.loss_terms.LossTerms._transported`): the force the
+            tool applies in that trajectory, solved from its efforts through the PR2 arm's torque model
+            (:meth:`~weaklfd.nn.physics.PhysicsEfforts.contact_force`), must be the demonstration's own
+            (squared error in units of 20 N, summed over time and x, y, z). The decoder took how hard and
+            how long a demonstration pressed from which scene it was in (``results/conditioning/README.md``,
+            section 10); the efforts themselves are a biased target in another scene (their pose share
+            differs), the force is not. 0 (the paper) adds none.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         gamma: weight of the weak-label cross-entropy; 0 trains without labels.
@@ -227,6 +237,7 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         independence_spatial: str = "train",
         label_entropy_weight: float = 0.0,
         transport_weight: float = 0.0,
+        press_transport_weight: float = 0.0,
         lr: float = 1e-3,
         betas: tuple[float, float] = (0.9, 0.999),
         eps: float = 1e-8,
@@ -264,6 +275,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             raise ValueError(f"label_entropy_weight must be >= 0, got {label_entropy_weight}")
         if not transport_weight >= 0 or (transport_weight > 0 and task != "dabbing"):
             raise ValueError(f"transport_weight must be >= 0, and is for dabbing (got {transport_weight}, task {task!r})")
+        if not press_transport_weight >= 0 or (press_transport_weight > 0 and task != "dabbing"):
+            raise ValueError(f"press_transport_weight must be >= 0, and is for dabbing (got {press_transport_weight}, task {task!r})")
         if not independence_weight >= 0:
             raise ValueError(f"independence_weight must be >= 0, got {independence_weight}")
         if independence_spatial not in SPATIAL_MODES:
@@ -337,6 +350,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         if transport_weight > 0:  # the dab's pixel, as the heuristics find it (the default arm and camera)
             arm = PR2Arm(dtype=torch.float32)
             self._dab_geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
+        if press_transport_weight > 0:  # the arm's torque model, to solve a trajectory's efforts for its force
+            self._press_physics = PhysicsEfforts()
 
     # ----------------------------------------------------------------------------- model
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -13,7 +13,7 @@ from weaklfd.checkpoint import load_module
 from weaklfd.conditioning import fit_label_gaussians
 from weaklfd.module import WeakLabelModule
 from weaklfd.nn import AdversarialUniform, GaussianKL, GumbelSoftmaxGroups
-from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, TRAJECTORY
+from weaklfd.schema import DEMO_ID, IMAGE, LABELS, LANDMARKS, N_JOINTS, TRAJECTORY
 
 SIZES, AXES = [2, 2, 2, 2, 2], [0, 1, 2, 3, 4]
 
@@ -390,6 +390,22 @@ def test_physics_scene_to_efforts_computes_the_efforts_from_the_decoded_pose_and
     assert torch.isfinite(loss)
 
 
+def test_contact_force_recovers_the_force_the_efforts_were_made_with():
+    from weaklfd.nn.physics import PhysicsEfforts
+
+    physics = PhysicsEfforts()
+    lo, hi = physics.arm.joint_limits.T.float().clamp(-3.0, 3.0)  # the continuous rolls: (-inf, inf)
+    q = lo + (hi - lo) * torch.rand(2, 5, 7, generator=torch.Generator().manual_seed(0)) * 0.5 + (hi - lo) * 0.25
+    force = torch.randn(2, 5, 3, generator=torch.Generator().manual_seed(1)) * 10.0
+    tau = physics.arm.motor_torques(q, 0.0, force, physics.counterbalance).requires_grad_()
+    found = physics.contact_force(q, tau)
+    assert torch.allclose(found, force, atol=1e-2)
+    found.sum().backward()  # linear in the efforts
+    assert tau.grad.abs().sum() > 0
+    other = physics.contact_force(q, tau.detach() + 0.5)  # efforts the pose and that force cannot explain
+    assert not torch.allclose(other, force, atol=1e-2)
+
+
 def test_independence_term_reads_the_concept_axes_of_the_batch_and_the_bank():
     from weaklfd.nn.independence import mean_dependence
 
@@ -570,7 +586,7 @@ def test_transport_term_asks_for_the_own_dab_moved_with_the_other_scenes_cube():
     i = torch.randn(6, 4, requires_grad=True)
     real_decode = module.decode
     module.decode = lambda code, image_code: batch[TRAJECTORY] + 0.0 * code.sum()  # every code decoded as its own demonstration
-    term = module._transported_dab(i, batch, module._noise("train_transport", 0))
+    term = module._transported(i, batch, module._noise("train_transport", 0))["transport"]
     cube = batch[LANDMARKS][:, 0]
     shift = (cube - cube[perm]).pow(2).sum(-1)  # the own dab, not moved with the cube, misses by the cubes' distance
     assert torch.allclose(term, shift[torch.isfinite(shift)].mean())
@@ -590,3 +606,28 @@ def test_transport_term_asks_for_the_own_dab_moved_with_the_other_scenes_cube():
     assert own.shape == (6, 2) and torch.isfinite(own).all()
     with pytest.raises(ValueError, match="transport_weight must be >= 0, and is for dabbing"):
         WeakLabelModule(task="pouring", group_sizes=[3, 2, 2], group_axes=[0, 1, 2], transport_weight=1.0)
+
+
+def test_press_transport_asks_for_the_own_press_force_in_the_other_scene():
+    batch = _batch(6)
+    batch[LANDMARKS] = torch.rand(6, 1, 2, generator=torch.Generator().manual_seed(3)) * 2 - 1
+    module = WeakLabelModule(gamma=0.0, transport_weight=2.0, press_transport_weight=3.0)
+    i = torch.randn(6, 4, requires_grad=True)
+    real_decode = module.decode
+    module.decode = lambda code, image_code: batch[TRAJECTORY] + 0.0 * code.sum()  # every code decoded as its own demonstration
+    assert float(module._transported(i, batch, module._noise("train_transport", 0))["press_transport"]) == 0.0
+    pressed = batch[TRAJECTORY].clone()
+    pressed[:, 100:120, N_JOINTS:] += 0.1  # the same pose, other efforts: another force
+    module.decode = lambda code, image_code: pressed + 0.0 * code.sum()
+    assert float(module._transported(i, batch, module._noise("train_transport", 0))["press_transport"]) > 0
+    module.decode = real_decode
+    torch.manual_seed(0)
+    loss, logs = module._losses(batch, "train")
+    expected = logs["train/mse"] + 0.1 * logs["train/reg"] + 2.0 * logs["train/transport"] + 3.0 * logs["train/press_transport"]
+    assert torch.allclose(loss, expected)
+    module.zero_grad()
+    logs["train/press_transport"].backward()
+    assert sum(p.grad.abs().sum() for p in module.decoder.parameters() if p.grad is not None) > 0
+    assert all(p.grad is None or not p.grad.any() for p in module.image_encoder.parameters())
+    with pytest.raises(ValueError, match="press_transport_weight must be >= 0, and is for dabbing"):
+        WeakLabelModule(task="pouring", group_sizes=[3, 2, 2], group_axes=[0, 1, 2], press_transport_weight=1.0)

@@ -51,6 +51,18 @@ class PhysicsEfforts:
         tau = self.arm.motor_torques(q.detach().float().cpu(), 0.0, force.float().cpu(), self.counterbalance)
         return tau.to(device=force.device, dtype=force.dtype)
 
+    def contact_force(self, q: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:
+        """(B, T, 7) rad, (B, T, 7) N m -> (B, T, 3) N: the force the tool applies, the least-squares f of
+        tau = gravity(q) - counterbalance(q) + J_v(q)^T f at every step (7 equations, 3 unknowns). Linear
+        and differentiable in tau; q enters without gradient. What is left, the pose's share of the
+        efforts, is where the arm stands, which differs from scene to scene; f is the press itself."""
+        with torch.no_grad():
+            qf = q.detach().float().cpu()
+            rest = self.arm.motor_torques(qf, 0.0, None, self.counterbalance)  # (B, T, 7)
+            jac_v = self.arm.jacobian(qf)[..., :3, :]  # (B, T, 3, 7)
+            solve = torch.linalg.solve(jac_v @ jac_v.mT, jac_v)  # (J_v J_v^T)^-1 J_v: the normal equations, 3 x 3
+        return torch.einsum("...ij,...j->...i", solve.to(tau), tau - rest.to(tau))
+
     def __call__(self, positions: torch.Tensor, force: torch.Tensor, lo: torch.Tensor, hi: torch.Tensor) -> torch.Tensor:
         """(B, T, 7) normalised positions, (B, T, 3) force channels, (14,) channel ranges -> (B, T, 7) normalised efforts."""
         span = hi - lo

@@ -56,7 +56,7 @@ from weaklfd.schema import IMAGE, LABELS, N_JOINTS, TRAJECTORY, task_schema
 STAGES = ("train", "val", "test", "disc", "train_swap", "val_swap", "test_swap", "train_shuffle", "val_shuffle", "test_shuffle",
           "train_transport", "val_transport", "test_transport")  # append only: an index seeds a stream
 SHUFFLE_PAIRINGS = ("random", "nearest")  # scene_shuffle_pairing
-SCENE_TO_EFFORTS = ("decoder", "linear", "physics", "physics_residual")  # scene_to_efforts
+SCENE_TO_EFFORTS = ("decoder", "linear", "physics", "physics_residual", "physics_c")  # scene_to_efforts
 SPATIAL_MODES = ("train", "detach")  # scene_shuffle_spatial, independence_spatial
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
@@ -154,7 +154,11 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             :mod:`weaklfd.nn.physics`), and the efforts are the PR2 arm model's gravity - counterbalance +
             J_v(q)^T f at the decoded (detached) pose: the scene's share of the torques is computed, not
             learned. ``physics_residual``: the same plus a decoded residual per joint (for a real arm's
-            model error). On simulated data this is the simulator's own effort model.
+            model error). On simulated data this is the simulator's own effort model. ``physics_c``: as
+            ``physics``, but the force is decoded from c alone, by a decoder of its own: the scene reaches the
+            efforts only through the arm's pose, so how hard, how long and when the tool presses cannot be
+            read from which scene it is (with ``physics`` the force decoder read [c; i], and the press leaked
+            into i as with the paper's decoder: ``results/conditioning/README.md``, sections 10 and 14).
         independence_weight: weight of the concept axes' dependence, the normalised HSIC of every pair of
             them averaged (:mod:`weaklfd.nn.independence`), over the batch's posterior means and the latest
             detached mean of every other training demonstration (:meth:`~weaklfd.loss_terms.LossTerms._axis_dependence`). The Gaussian KL
@@ -297,6 +301,10 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         hidden = (decoder_width, decoder_width)
         if scene_to_efforts == "decoder":
             self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, channels), time_features=time_features)
+        elif scene_to_efforts == "physics_c":  # positions from [c; i], the force from c alone
+            self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, N_JOINTS), time_features=time_features)
+            self.force_decoder = TCNDecoder(latent_dim, steps, channels=(*hidden, FORCE_CHANNELS), time_features=time_features)
+            self._physics = PhysicsEfforts()
         elif scene_to_efforts.startswith("physics"):  # positions, force (and residual efforts) from [c; i]
             residual = channels - N_JOINTS if scene_to_efforts == "physics_residual" else 0
             self.decoder = TCNDecoder(latent_dim + image_code_dim, steps, channels=(*hidden, N_JOINTS + FORCE_CHANNELS + residual), time_features=time_features)
@@ -367,6 +375,10 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         """(B, Z), (B, I) -> normalised trajectory (B, T, C)."""
         if self.hparams.scene_to_efforts == "decoder":
             return self.decoder(torch.cat([c, i], dim=-1))
+        if self.hparams.scene_to_efforts == "physics_c":
+            positions = self.decoder(torch.cat([c, i], dim=-1))  # (B, T, 7)
+            efforts = self._physics(positions, self.force_decoder(c), self.channel_min, self.channel_max)
+            return torch.cat([positions, efforts], dim=-1)
         if self.hparams.scene_to_efforts.startswith("physics"):
             out = self.decoder(torch.cat([c, i], dim=-1))  # (B, T, 7 positions + 3 force [+ 7 residual])
             positions, force = out[..., :N_JOINTS], out[..., N_JOINTS:N_JOINTS + FORCE_CHANNELS]

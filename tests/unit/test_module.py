@@ -390,6 +390,26 @@ def test_physics_scene_to_efforts_computes_the_efforts_from_the_decoded_pose_and
     assert torch.isfinite(loss)
 
 
+def test_physics_c_decodes_the_force_from_c_alone_so_the_scene_moves_the_efforts_only_through_the_pose():
+    torch.manual_seed(0)
+    module = WeakLabelModule(image_code_dim=2, scene_to_efforts="physics_c")
+    module.channel_min.copy_(torch.tensor([-1.5] * 7 + [-20.0] * 7))
+    module.channel_max.copy_(torch.tensor([1.5] * 7 + [20.0] * 7))
+    c, (i1, i2) = torch.randn(3, 8, requires_grad=True), torch.randn(2, 3, 2).unbind(0)
+    recon1, recon2 = module.decode(c, i1), module.decode(c, i2)
+    assert recon1.shape == (3, 240, 14) and not torch.allclose(recon1[..., :7], recon2[..., :7])  # i moves the pose
+    force = []
+    for recon in (recon1, recon2):
+        q, tau = module.denormalize(recon)
+        force.append(module._physics.contact_force(q, tau))  # the force the efforts were made with, solved back
+    assert torch.allclose(force[0], force[1], atol=0.25)  # the same press in either scene (float32 solves at random poses: up to ~0.2 N; with `physics` ~2 N)
+    assert torch.allclose(force[0], module.force_decoder(c) * 20.0, atol=0.25)
+    recon1[..., 7:].sum().backward()  # the efforts' error reaches c through the force decoder
+    assert c.grad.abs().sum() > 0
+    loss, logs = module._losses(_batch(), "train")
+    assert torch.isfinite(loss)
+
+
 def test_contact_force_recovers_the_force_the_efforts_were_made_with():
     from weaklfd.nn.physics import PhysicsEfforts
 
@@ -536,7 +556,7 @@ def test_new_options_are_checked():
         WeakLabelModule(keypoint_weight=1.0)  # the paper's convolutional encoder has no keypoint maps
     with pytest.raises(ValueError, match="scene_shuffle_spatial must be one of train, detach"):
         WeakLabelModule(scene_shuffle_spatial="frozen")
-    with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear, physics, physics_residual"):
+    with pytest.raises(ValueError, match="scene_to_efforts must be one of decoder, linear, physics, physics_residual, physics_c"):
         WeakLabelModule(scene_to_efforts="additive")
     with pytest.raises(ValueError, match="scene_shuffle_pairing must be one of random, nearest"):
         WeakLabelModule(scene_shuffle_pairing="closest")

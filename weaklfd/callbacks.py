@@ -14,7 +14,9 @@ class LabelGaussianCallback(L.Callback):
     The fit uses ``samples`` draws of q(c | x, i) for each clean (un-augmented) training
     demonstration labelled l in group j, each weighted by the label head's p(y_j = l | c_j) for a
     model trained with labels (gamma > 0) and uniformly otherwise (its heads are untrained). The
-    result is module state (buffers), so it is in every checkpoint.
+    mean of each demonstration's draws and its weak labels are kept too, for the ``mixture``
+    sampler (:mod:`weaklfd.label_mixtures`). The result is module state (buffers), so it is in
+    every checkpoint.
 
     Args:
         samples: posterior draws per demonstration.
@@ -32,7 +34,7 @@ class LabelGaussianCallback(L.Callback):
         was_training = module.training
         module.eval()
         generator = torch.Generator().manual_seed(self.seed)
-        latents, weights = [], []
+        latents, weights, codes = [], [], []
         for start in range(0, len(demos.demo_ids), self.batch_size):
             image = demos.images[start : start + self.batch_size].to(module.device).float() / 255.0
             traj = demos.trajectories[start : start + self.batch_size].to(module.device).float()
@@ -40,6 +42,7 @@ class LabelGaussianCallback(L.Callback):
             _, mean, logvar = module.encode(image, traj)
             c = module.regularizer.posterior(mean, logvar, self.samples, module.global_step, generator)  # (B, S, Z)
             latents.append(c)
+            codes.append(c.mean(1))  # the mixture sampler's code of each demonstration, in the samples' space
             if module.hparams.gamma > 0:
                 b, s = c.shape[:2]
                 logits = module.heads(c.reshape(b * s, -1))  # G x (B*S, L_j)
@@ -58,6 +61,7 @@ class LabelGaussianCallback(L.Callback):
             ridge=self.ridge,
         )
         module.set_label_gaussians(fitted)
+        module.set_demo_codes(torch.cat(codes), demos.labels)
         module.train(was_training)
         return fitted
 

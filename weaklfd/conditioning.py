@@ -377,7 +377,7 @@ def changed_draws(settings: dict) -> dict:
     return {name: settings[name] for name, paper in PAPER_DRAWS.items() if settings.get(name, paper) != paper}
 
 
-SAMPLERS = ("paper", "conditional", "product")  # how a composition of labels is sampled
+SAMPLERS = ("paper", "conditional", "product", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
 DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "paper" is Algorithm 2
 
 

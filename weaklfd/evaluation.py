@@ -294,11 +294,18 @@ def reconstruction_mse(module, demos: Demos, codes: torch.Tensor) -> float:
 
 
 # ------------------------------------------------------------------------------- metrics.json
-def work_units(schema: TaskSchema, scenes: int, num: int) -> int:
-    """Trajectories the evaluation generates (for a progress bar's total)."""
+def work_units(schema: TaskSchema, scenes: int, num: int, samplers: tuple[str, ...] = SAMPLERS) -> int:
+    """Trajectories the evaluation generates (for a progress bar's total); with the ``mixture``
+    sampler among ``samplers`` the single labels are generated twice."""
     combos = math.prod(len(schema.groups[schema.group_index(g)].labels) for g in COMPOSED_GROUPS[schema.task])
     spatial = sum(len(g.labels) for g in schema.groups if g.modality == SPATIAL)
-    return scenes * num * (len(schema.labels) + combos * len(SAMPLERS) + spatial)
+    singles = len(schema.labels) * (2 if "mixture" in samplers else 1)
+    return scenes * num * (singles + combos * len(samplers) + spatial)
+
+
+def available_samplers(module) -> tuple[str, ...]:
+    """:data:`~weaklfd.conditioning.SAMPLERS` less ``mixture`` for a model saved without demonstration codes."""
+    return tuple(s for s in SAMPLERS if s != "mixture" or module.has_demo_codes)
 
 
 def _model_and_source(path: str | Path, recipe: str | None) -> tuple:
@@ -376,10 +383,13 @@ def evaluate_model(
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)
     train = load_demos(data, schema, "train", module.channel_min, module.channel_max)
     scenes = held_out_scenes(test, schema)
+    samplers = available_samplers(module)
     if on_start:
-        on_start(work_units(schema, len(scenes), num))
+        on_start(work_units(schema, len(scenes), num, samplers))
     single = single_label_scores(module, labeler, scenes, num, seed, progress, **draws)
-    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in SAMPLERS}
+    # single labels drawn by a sampler other than Algorithm 1 (the Gaussian samplers all draw one label so)
+    single_by_sampler = {"mixture": single_label_scores(module, labeler, scenes, num, seed, progress, sampler="mixture", **draws)} if "mixture" in samplers else {}
+    by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in samplers}
     following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, **draws)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
@@ -392,6 +402,7 @@ def evaluate_model(
         "data": data_fingerprint(data, schema.task),
         "environment": environment(),  # of this evaluation (in a reproduce study, the machine that trained it too)
         "single": single,
+        "single_by_sampler": single_by_sampler,
         "composition": by_sampler[DEFAULT_SAMPLER],
         "sampler": DEFAULT_SAMPLER,
         "composition_by_sampler": by_sampler,

@@ -41,6 +41,7 @@ import torch
 
 from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_product, sample_single
 from weaklfd.errors import TrainingDiverged
+from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
 from weaklfd.metrics.label_accuracy import LabelAccuracy
 from weaklfd.nn import GaussianKL, ImageEncoder, LabelHeads, LatentRegularizer, PosteriorMLP, TCNDecoder, TrajectoryEncoder
 from weaklfd.loss_terms import LossTerms
@@ -347,6 +348,10 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         self.register_buffer("gauss_means", torch.zeros(len(group_sizes), n_labels, latent_dim))
         self.register_buffer("gauss_covariances", torch.eye(latent_dim).repeat(len(group_sizes), n_labels, 1, 1))
         self.register_buffer("gauss_counts", torch.zeros(len(group_sizes), n_labels))
+        # the codes and weak labels of the demonstrations those Gaussians were fitted to, for the
+        # ``mixture`` sampler (:mod:`weaklfd.label_mixtures`); (0, ...) until the first fit
+        self.register_buffer("demo_codes", torch.zeros(0, latent_dim))
+        self.register_buffer("demo_labels", torch.zeros(0, len(group_sizes), dtype=torch.long))
         self.metrics = torch.nn.ModuleDict({s: LabelAccuracy(self.schema) for s in ("train_acc", "val_acc", "test_acc")})
         self._epoch_sums: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}  # key -> (sum of value * batch, batch count)
         # demo id -> (objects' positions (2 O,), detached image code (I,)) of its latest training sample:
@@ -574,6 +579,17 @@ class WeakLabelModule(LossTerms, L.LightningModule):
 
             raise CheckpointError(f"the checkpoint is a {task} model; this run is {self.hparams.task}")
 
+    def load_state_dict(self, state_dict, strict: bool = True, assign: bool = False):
+        """As torch's, but the demonstration codes take the stored size, and a state saved before they
+        existed loads without them (the ``mixture`` sampler then says so)."""
+        state = dict(state_dict)
+        for name in ("demo_codes", "demo_labels"):
+            buffer = getattr(self, name)
+            value = state.setdefault(name, buffer.new_zeros((0, *buffer.shape[1:])))
+            if value.shape[1:] == buffer.shape[1:]:  # else torch's own shape error names it
+                setattr(self, name, buffer.new_zeros(value.shape))
+        return super().load_state_dict(state, strict=strict, assign=assign)
+
     def setup(self, stage: str) -> None:
         datamodule = getattr(self.trainer, "datamodule", None)
         if datamodule is not None and stage == "fit":  # keep the data's channel ranges with the weights
@@ -593,6 +609,24 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         self.gauss_means.copy_(fitted.means)
         self.gauss_covariances.copy_(fitted.covariances)
         self.gauss_counts.copy_(fitted.counts)
+
+    def set_demo_codes(self, codes: torch.Tensor, labels: torch.Tensor) -> None:
+        """Keep (N, Z) codes and (N, G) weak labels of the demonstrations the label Gaussians were fitted to."""
+        self.demo_codes = codes.detach().to(self.demo_codes)
+        self.demo_labels = labels.detach().to(self.demo_labels)
+
+    @property
+    def label_mixtures(self) -> LabelMixtures:
+        """The ``mixture`` sampler's labels (:mod:`weaklfd.label_mixtures`); RuntimeError for a model
+        whose checkpoint predates them."""
+        if len(self.demo_codes) == 0:
+            raise NoDemoCodes("this model keeps no demonstration codes (saved before weaklfd had the mixture sampler): "
+                              "use another --sampler, or refit its label Gaussians")
+        return LabelMixtures(self.demo_codes, self.demo_labels, tuple(self.hparams.group_sizes), tuple(self.hparams.group_axes))
+
+    @property
+    def has_demo_codes(self) -> bool:
+        return len(self.demo_codes) > 0
 
     @property
     def has_label_gaussians(self) -> bool:
@@ -622,7 +656,8 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             sampler: how a composition (several labels) is sampled, one of
                 :data:`~weaklfd.conditioning.SAMPLERS`: ``paper`` (Algorithm 2), ``conditional``
                 (the other axes from the aggregate posterior given the specified ones), ``product``
-                (the product of the labels' Gaussians).
+                (the product of the labels' Gaussians), ``mixture`` (each label as a mixture over its
+                training demonstrations' codes, :mod:`weaklfd.label_mixtures`; one label too).
             spread: scale of the latent draws' deviation from their Gaussian's mean
                 (:mod:`weaklfd.conditioning`): 1 the fitted Gaussians (the paper), 0 their means.
             emphasis: how far each specified label is pushed along its group's axis away from the
@@ -638,7 +673,9 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         was_training = self.training
         self.eval()
         generator = torch.Generator().manual_seed(seed)
-        if len(spec) == 1:
+        if sampler == "mixture" and spec:
+            c = self.label_mixtures.sample(spec, n, generator, spread, emphasis)
+        elif len(spec) == 1:
             (group, label), = spec.items()
             c = sample_single(self.label_gaussians, group, label, n, generator, spread, emphasis)
         elif sampler == "paper" or not spec:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from weaklfd.conditioning import PAPER_DRAWS, changed_draws
+from weaklfd.conditioning import PAPER_DRAWS, SAMPLERS, changed_draws
 from weaklfd.evaluation import read_metrics, write_atomic, write_json
 from weaklfd.schema import task_schema
 
@@ -56,8 +56,15 @@ def pool_runs(metrics: list[dict]) -> dict:
     by_sampler = {}
     if all("composition_by_sampler" in m for m in metrics):  # metrics.json of older evaluations lack it
         for sampler in metrics[0]["composition_by_sampler"]:
+            if not all(sampler in m["composition_by_sampler"] for m in metrics):  # mixture: runs saved without codes
+                continue
             runs = [m["composition_by_sampler"][sampler] for m in metrics]
             by_sampler[sampler] = {name: _pool_accuracy([r[name] for r in runs]) for name in runs[0]}
+    single_by_sampler = {  # single labels drawn by the mixture sampler, where every run has them
+        sampler: {label: _pool_accuracy([m["single_by_sampler"][sampler][label] for m in metrics]) for label in entries}
+        for sampler, entries in (metrics[0].get("single_by_sampler") or {}).items()
+        if all(sampler in (m.get("single_by_sampler") or {}) for m in metrics)
+    }
     following = None
     if all("scene_following" in m for m in metrics):
         following = {k: _mean_std([m["scene_following"][k] for m in metrics]) for k in ("corr", "offset_error")}
@@ -71,6 +78,7 @@ def pool_runs(metrics: list[dict]) -> dict:
         "single": single,
         "composition": composition,
         "composition_by_sampler": by_sampler,
+        "single_by_sampler": single_by_sampler,
         "scene_following": following,
         "disentanglement": dis,
         "reconstruction_mse": _mean_std([m["reconstruction_mse"] for m in metrics]),
@@ -202,7 +210,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
     lines += ["| combination | " + " | ".join(PAPER_NAME(v) for v in variants) + " |", "|" + "---|" * (len(variants) + 1)]
     for name in names:
         lines.append(f"| {name} | " + " | ".join(_acc(p["composition"][name]) for p in variants.values()) + " |")
-    samplers = [s for s in next(iter(variants.values())).get("composition_by_sampler", {})]
+    present = {s for p in variants.values() for s in p.get("composition_by_sampler", {})}
+    samplers = [s for s in SAMPLERS if s in present]
     if samplers:
         lines += [
             "",
@@ -210,7 +219,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
             "",
             "`paper` is Algorithm 2 (the specified axes from their labels' Gaussians, the others from the prior); "
             "`conditional` draws the others from the aggregate posterior given the specified axes; `product` samples the "
-            "product of the labels' Gaussians.",
+            "product of the labels' Gaussians; `mixture` the product of the labels' mixtures over their training "
+            "demonstrations' codes (`weaklfd.label_mixtures`; runs saved before it have `-`).",
             "",
             "| Model | " + " | ".join(samplers) + " |",
             "|" + "---|" * (len(samplers) + 1),
@@ -219,6 +229,16 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
             cells = []
             for sampler in samplers:
                 accs = [e["acc_mean"] for e in p.get("composition_by_sampler", {}).get(sampler, {}).values()]
+                cells.append(f"{np.mean(accs):.2f} ({min(accs):.2f})" if accs else "-")
+            lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
+    if any(p.get("single_by_sampler") for p in variants.values()):
+        lines += ["", "### Single labels by sampler: mean (min) over the labels", "",
+                  "Algorithm 1 draws every axis from the label's Gaussian; `mixture` draws around a demonstration of the label.", "",
+                  "| Model | Algorithm 1 | mixture |", "|---|---|---|"]
+        for v, p in variants.items():
+            cells = []
+            for entries in (p["single"], (p.get("single_by_sampler") or {}).get("mixture", {})):
+                accs = [e["acc_mean"] for e in entries.values()]
                 cells.append(f"{np.mean(accs):.2f} ({min(accs):.2f})" if accs else "-")
             lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
     if any(p.get("scene_following") for p in variants.values()):

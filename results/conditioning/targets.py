@@ -24,7 +24,8 @@ TARGETS = {"single": 0.95, "composition": 0.90, "purity": 0.8, "scene": 0.9}
 
 def rows_of(metrics: dict, sampler: str) -> dict[str, tuple[float, float | None]]:
     """{row name: (value, target or None)} of one evaluation."""
-    rows = {f"single `{k}`": (v["acc_mean"], TARGETS["single"]) for k, v in metrics["single"].items()}
+    singles = (metrics.get("single_by_sampler") or {}).get(sampler, metrics["single"])  # the mixture draws one label its own way
+    rows = {f"single `{k}`": (v["acc_mean"], TARGETS["single"]) for k, v in singles.items()}
     compositions = metrics["composition_by_sampler"][sampler]
     rows |= {f"composition `{k}` ({sampler})": (v["acc_mean"], TARGETS["composition"]) for k, v in compositions.items()}
     rows[f"**mean of the {len(compositions)}** ({sampler})"] = (statistics.fmean(v["acc_mean"] for v in compositions.values()), None)
@@ -33,7 +34,7 @@ def rows_of(metrics: dict, sampler: str) -> dict[str, tuple[float, float | None]
     rows["scene-following correlation"] = (metrics["scene_following"]["corr"], TARGETS["scene"])
     rows["image-code std over training scenes"] = (metrics["image_code_std"], None)
     rows["held-out reconstruction MSE"] = (metrics["reconstruction_mse"], None)
-    variety = [v["variety"] for v in metrics["single"].values() if "variety" in v]  # evaluations since 2026-12-17
+    variety = [v["variety"] for v in singles.values() if "variety" in v]  # evaluations since 2026-12-17
     rows["single-label variety (std across draws)"] = (statistics.fmean(variety) if variety else float("nan"), None)
     rows["latent spread of the draws"] = (float(metrics.get("spread", 1.0)), None)
     return rows

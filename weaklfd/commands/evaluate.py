@@ -60,9 +60,13 @@ def print_tables(result: dict, console: Console) -> None:
     table.add_column("accuracy (mean)", justify="right")
     table.add_column("std over scenes", justify="right")
     table.add_column("MAE misclassified (norm. px)", justify="right")
+    mixture = (result.get("single_by_sampler") or {}).get("mixture", {})
+    if mixture:
+        table.add_column("mixture sampler", justify="right")
     for label, r in result["single"].items():
         mae = r["mae"]
-        table.add_row(label, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", "-" if mae is None else f"{mae:.3f}")
+        cells = [label, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", "-" if mae is None else f"{mae:.3f}"]
+        table.add_row(*cells, *([f"{mixture[label]['acc_mean']:.3f}"] if mixture else []))
     console.print(table)
     comp = Table(title=f"compositions ({' '.join(result['composition_groups'])}): all composed heuristic labels match")
     comp.add_column(" ".join(result["composition_groups"]))

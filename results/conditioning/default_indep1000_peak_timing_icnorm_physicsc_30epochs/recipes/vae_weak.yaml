@@ -1,0 +1,37 @@
+# Experiment (2026-12-21, session 30): the best recipe (default_indep1000_peak_timing) with image_code_norm, without the transport term,
+# and scene_to_efforts: physics_c (new: the efforts are the PR2 torque model's at the decoded pose, with the tool's force
+# decoded from c alone, so the scene reaches the efforts only through the pose), 30 epochs, seed 0 only (seed 1 stopped: seed 0 did not beat the recipes without physics_c).
+# Run in session 30 (AVX512, training split bc98a92e), two fits at a time.
+#   weaklfd reproduce --task dabbing --out results/conditioning/default_indep1000_peak_timing_icnorm_physicsc_30epochs --recipes results/conditioning/default_indep1000_peak_timing_icnorm_physicsc_30epochs/recipes \
+#     --variants vae_weak --seeds 0 --epochs 30 --num 200 --data weak-label-lfd --jobs 1 --threads 1
+seed_everything: 0
+run_name: default_indep1000_peak_timing_icnorm_physicsc_30epochs-vae_weak
+trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares
+model:
+  regularizer:
+    class_path: weaklfd.nn.GaussianKL
+  latent_dim: 8
+  image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more (results/conditioning/README.md, section 11)
+  alpha: 1.0
+  beta: 1.0  # paper 0.1: with the MSE summed over 240 x 14 values, 0.1 made every nat on c nearly free
+  beta_unaligned: 3.0  # the axes tied to no group: a tighter bottleneck, so nothing is duplicated there
+  gamma: 300.0  # paper 10 (weak variants): too weak against the summed MSE to put each concept on its axis
+  image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
+  scene_weight: 100.0  # auxiliary: i predicts the segmented object positions (paper: none; i was constant)
+  position_adversary: 300.0  # c must not predict the object positions (paper: none)
+  decoder_width: 64  # paper 20
+  time_features: 6  # Fourier features of time into the decoder (paper: none)
+  independence_weight: 1000.0  # the concept axes' dependence penalised (paper: none)
+  peak_weight: 100.0  # paper: none; the squared error of each channel's max and min over time (the press's peak is the force label)
+  timing_weight: 10.0  # paper: none; the squared error of each channel's peak and dip times (fractions of T); speed is when the press peaks
+  timing_temperature: 0.02
+  image_code_norm: true  # i standardised over the batch, so it cannot shrink; evaluated with its training statistics (paper: none)
+  scene_to_efforts: physics_c  # the efforts from the arm's torque model at the decoded pose, the force from c alone (paper: one decoder of [c; i])
+  lr: 0.001
+  betas: [0.9, 0.999]
+data:
+  path: weak-label-lfd
+  task: dabbing
+  batch_size: 8
+  copies: 10
+  pan_rotation: 0.1  # paper: none; augmented copies turn scene and arm about the shoulder pan (README: the dab follows the cube)

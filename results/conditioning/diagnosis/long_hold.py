@@ -3,7 +3,8 @@
 For each checkpoint: the heuristic's held steps (steps within 0.2 of the press signal's maximum, averaged over
 the shoulder-lift and upper-arm-roll efforts; long above 50) of the training demonstrations intended long and
 short (the simulator's hidden intents), of their reconstructions in their own scene, of the same codes decoded in the held-out scenes, and of `long` and
-`short` drawn by the product sampler in the 5 held-out scenes (N each); median and the share above 50.
+`short` drawn by the product sampler in the 5 held-out scenes (N each), of the label Gaussian's mean, and of draws with
+only the force axis set to the Gaussian's mean; median and the share above 50.
 A diagnosis, not part of the package. SIMULATED data.
 
     python results/conditioning/diagnosis/long_hold.py CKPT [CKPT ...] [--data weak-label-lfd]
@@ -45,6 +46,12 @@ def diagnose(ckpt: str, data: str) -> None:
         print(line(f"{word} own codes, held-out", torch.cat(own)))
         drawn = [held(m.decode(sample_product(m.label_gaussians, {j: l}, N, generator=gen), m.image_encoder(sc.image[None]).expand(N, -1))) for sc in scenes]
         print(line(f"{word} drawn (product)", torch.cat(drawn)))
+        centre = m.label_gaussians.means[j, l][None].expand(N, -1)
+        print(line(f"{word}'s Gaussian mean", torch.cat([held(m.decode(centre, m.image_encoder(sc.image[None]).expand(N, -1))) for sc in scenes])))
+        z = sample_product(m.label_gaussians, {j: l}, N, generator=torch.Generator().manual_seed(1))
+        force = m.hparams.group_axes[s.group_index("force")]
+        z[:, force] = m.label_gaussians.means[j, l, force]
+        print(line(f"{word} drawn, force axis at mean", torch.cat([held(m.decode(z, m.image_encoder(sc.image[None]).expand(N, -1))) for sc in scenes])))
 
 
 if __name__ == "__main__":

@@ -13,34 +13,19 @@ SIMULATED data.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import torch
-import yaml
 
-from datamodules import WeakLabelDataModule
+from checkpoints_cli import callback_args, rewrite_args, run_datamodule  # beside this script
 from weaklfd.callbacks import LabelGaussianCallback
 from weaklfd.checkpoint import load_module
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("ckpt", type=Path)
-    parser.add_argument("out", type=Path)
-    parser.add_argument("--data", default=None, help="dataset folder (default: the run's config.yaml data.path)")
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-    config = yaml.safe_load((args.ckpt.parents[1] / "config.yaml").read_text())
-    data = dict(config["data"])
-    if args.data is not None:
-        data["path"] = args.data
-    dm = WeakLabelDataModule(**data)
-    dm.setup("fit")
+    args = rewrite_args(__doc__)
+    config, dm = run_datamodule(args.ckpt, args.data)
     module = load_module(args.ckpt)
     stored = {k: v.clone() for k, v in module.state_dict().items() if k.startswith("gauss_")}
-    callback = next(c.get("init_args", {}) for c in config["trainer"]["callbacks"] if c["class_path"].endswith("LabelGaussianCallback"))
-    LabelGaussianCallback(**callback).fit(module, dm.train_set)
+    LabelGaussianCallback(**callback_args(config)).fit(module, dm.train_set)
     diff = max(float((module.state_dict()[k] - v).abs().max()) for k, v in stored.items())
     ckpt = torch.load(args.ckpt, map_location="cpu", weights_only=False)
     ckpt["state_dict"] = {**ckpt["state_dict"], "demo_codes": module.demo_codes.clone(), "demo_labels": module.demo_labels.clone()}

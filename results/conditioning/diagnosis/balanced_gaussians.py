@@ -22,7 +22,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import torch
 
-from checkpoints_cli import judged, load, run  # beside this script
+from checkpoints_cli import load, run, share_in_scenes  # beside this script
 from weaklfd.conditioning import fit_label_gaussians, sample_product
 from weaklfd.evaluation import held_out_scenes
 from weaklfd.schema import COMPOSED_GROUPS
@@ -88,12 +88,7 @@ def diagnose(ckpt: str, data: str) -> None:
     groups = [s.group_index(name) for name in COMPOSED_GROUPS[s.task]]
 
     def score(g, spec) -> float:
-        hits = []
-        for sc in scenes:
-            z = sample_product(g, spec, N, generator=gen)
-            y = judged(m, lab, m.decode(z, m.image_encoder(sc.image[None]).expand(N, -1)), sc.landmarks[None].expand(N, -1, -1))
-            hits.append(np.all([y[:, j].numpy() == l for j, l in spec.items()], axis=0).mean())
-        return float(np.mean(hits))
+        return share_in_scenes(m, lab, scenes, lambda: sample_product(g, spec, N, generator=gen), spec)
 
     print(f"== {ckpt}\n  {'composition':16s} " + " ".join(f"{k:>8s}" for k in fits))
     res = []
@@ -103,9 +98,6 @@ def diagnose(ckpt: str, data: str) -> None:
         words = " ".join(s.groups[j].labels[l] for j, l in spec.items())
         print(f"  {words:16s} " + " ".join(f"{v:8.2f}" for v in res[-1]))
     print(f"  {'mean':16s} " + " ".join(f"{v:8.2f}" for v in np.mean(res, 0)))
-    for j in range(len(s.groups)):  # single labels too
-        for l, name in enumerate(s.groups[j].labels):
-            pass
 
 
 if __name__ == "__main__":

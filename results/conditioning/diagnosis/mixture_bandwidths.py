@@ -16,7 +16,7 @@ import itertools
 import numpy as np
 import torch
 
-from checkpoints_cli import judged, load, run  # beside this script
+from checkpoints_cli import load, run, share_in_scenes  # beside this script
 from weaklfd.evaluation import held_out_scenes
 from weaklfd.schema import COMPOSED_GROUPS
 
@@ -34,12 +34,7 @@ def diagnose(ckpt: str, data: str) -> None:
 
     def score(mix, spec) -> float:
         gen = torch.Generator().manual_seed(0)
-        hits = []
-        for sc in scenes:
-            z = mix.sample(spec, N, gen)
-            y = judged(m, lab, m.decode(z, m.image_encoder(sc.image[None]).expand(N, -1)), sc.landmarks[None].expand(N, -1, -1))
-            hits.append(np.all([y[:, j].numpy() == l for j, l in spec.items()], axis=0).mean())
-        return float(np.mean(hits))
+        return share_in_scenes(m, lab, scenes, lambda: mix.sample(spec, N, gen), spec)
 
     print(f"== {ckpt}")
     for h, ho in SETTINGS:

@@ -20,7 +20,7 @@ import itertools
 import numpy as np
 import torch
 
-from checkpoints_cli import judged, load, run  # beside this script
+from checkpoints_cli import load, run, share_in_scenes  # beside this script
 from datamodules import WeakLabelDataModule
 from weaklfd.conditioning import sample_product
 from weaklfd.evaluation import held_out_scenes
@@ -45,12 +45,7 @@ def diagnose(ckpt: str, data: str) -> None:
     gen = torch.Generator().manual_seed(0)
 
     def score(draw, spec) -> float:
-        hits = []
-        for sc in scenes:
-            z = draw()
-            y = judged(m, lab, m.decode(z, m.image_encoder(sc.image[None]).expand(len(z), -1)), sc.landmarks[None].expand(len(z), -1, -1))
-            hits.append(np.all([y[:, j].numpy() == l for j, l in spec.items()], axis=0).mean())
-        return float(np.mean(hits))
+        return share_in_scenes(m, lab, scenes, draw, spec)
 
     def mixture(spec: dict[int, int], h: float):
         members = [torch.nonzero(ts.labels[:, j] == l).flatten() for j, l in sorted(spec.items())]

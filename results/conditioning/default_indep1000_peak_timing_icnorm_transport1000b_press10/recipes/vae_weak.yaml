@@ -1,11 +1,12 @@
 # Experiment (2026-12-21, session 29): default_indep1000_peak_timing_icnorm's recipe (the best recipe with image_code_norm)
 # with transport_weight 1000 (the dab moved with the cube, second form) and press_transport_weight 10 (new: the trajectory
 # decoded from c in another scene must apply the demonstration's own force, solved from its efforts through the PR2 torque
-# model), at 100 epochs, seeds 0 and 1 (seed 2 not run, for time). At 30 epochs, seed 0: compositions 0.61 against 0.26
+# model), at 100 epochs, seeds 0 and 1 (session 29) and seed 2 (session 30, alone beside a queue of evaluations). At 30 epochs, seed 0: compositions 0.61 against 0.26
 # without the press term (default_indep1000_peak_timing_icnorm_transport1000b_30epochs) and 0.50 at weight 1.
 # Run in session 29 (AVX512, training split bc98a92e), two fits at a time (fits 4125 and 4111 s, beside a CI run and tests for ~35 min).
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10 --recipes results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10/recipes \
 #     --variants vae_weak --seeds 0 1 --num 200 --data weak-label-lfd --jobs 1 --threads 1
+#   (session 30: the same with --seeds 2, then --seeds 0 1 2 --no-train)
 seed_everything: 0
 run_name: default_indep1000_peak_timing_icnorm_transport1000b_press10-vae_weak
 trainer: ../../../../recipes/shared/trainer.yaml  # the Trainer and callbacks every recipe shares

@@ -1,11 +1,12 @@
-# Re-evaluation (2026-12-21, session 30) of default_indep1000_peak_timing_icnorm_transport1000b_press10's checkpoints (seeds 0 1) with every sampler, the mixture one
+# Re-evaluation (2026-12-21, session 30) of default_indep1000_peak_timing_icnorm_transport1000b_press10's checkpoints (seeds 0 1, and seed 2) with every sampler, the mixture one
 # included: each last.ckpt copied with the demonstration codes its label-Gaussian fit would have kept
 #   python results/conditioning/diagnosis/add_demo_codes.py results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10/runs/vae_weak/seed_S/checkpoints/last.ckpt \
 #     results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10_mixture/runs/vae_weak/seed_S/checkpoints/last.ckpt --data weak-label-lfd
 # (the refitted label Gaussians equal the stored ones: largest difference 0), then
 #   weaklfd reproduce --task dabbing --out results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10_mixture --recipes results/conditioning/default_indep1000_peak_timing_icnorm_transport1000b_press10_mixture/recipes \
 #     --variants vae_weak --seeds 0 1 --epochs 100 --num 200 --data weak-label-lfd --jobs 1 --threads 1 --no-train
-# No training. The training recipe, as it was:
+# No training. Seed 2 (trained in session 30, its checkpoint keeps the codes itself) is a copy of the source study's
+# run and evaluation; the summary then ran with --seeds 0 1 2. The training recipe, as it was:
 # Experiment (2026-12-21, session 29): default_indep1000_peak_timing_icnorm's recipe (the best recipe with image_code_norm)
 # with transport_weight 1000 (the dab moved with the cube, second form) and press_transport_weight 10 (new: the trajectory
 # decoded from c in another scene must apply the demonstration's own force, solved from its efforts through the PR2 torque

@@ -23,6 +23,7 @@ weight. The price is variety: a composition is drawn near the few tuples that ag
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import torch
@@ -94,10 +95,7 @@ class LabelMixtures:
         one demonstration per specified label (a random subset of MAX_TUPLES where there are more)."""
         groups = sorted(spec)
         members = [self.members(j, spec[j]) for j in groups]
-        total = 1
-        for m in members:
-            total *= len(m)
-        if total <= MAX_TUPLES:
+        if math.prod(len(m) for m in members) <= MAX_TUPLES:
             index = torch.tensor(list(itertools.product(*[m.tolist() for m in members])))  # (M, K)
         else:
             index = torch.stack([m[torch.randint(len(m), (MAX_TUPLES,), generator=generator)] for m in members], 1)

@@ -25,12 +25,11 @@ TARGETS = {"single": 0.95, "composition": 0.90, "purity": 0.8, "scene": 0.9}
 def rows_of(metrics: dict, sampler: str) -> dict[str, tuple[float, float | None]]:
     """{row name: (value, target or None)} of one evaluation."""
     singles = (metrics.get("single_by_sampler") or {}).get(sampler, metrics["single"])  # the mixture draws one label its own way
-    rows = {f"single `{k}`": (v["acc_mean"], TARGETS["single"]) for k, v in singles.items()}
     compositions = metrics["composition_by_sampler"].get(sampler)
     if compositions is None:  # an evaluation without this sampler (mixture: checkpoints saved before it): blank cells
         compositions = {k: {"acc_mean": float("nan")} for k in metrics["composition_by_sampler"]["product"]}
         singles = {k: {"acc_mean": float("nan")} for k in singles}
-        rows = {f"single `{k}`": (v["acc_mean"], TARGETS["single"]) for k, v in singles.items()}
+    rows = {f"single `{k}`": (v["acc_mean"], TARGETS["single"]) for k, v in singles.items()}
     rows |= {f"composition `{k}` ({sampler})": (v["acc_mean"], TARGETS["composition"]) for k, v in compositions.items()}
     rows[f"**mean of the {len(compositions)}** ({sampler})"] = (statistics.fmean(v["acc_mean"] for v in compositions.values()), None)
     rows["mean of the 8 (Algorithm 2)"] = (statistics.fmean(v["acc_mean"] for v in metrics["composition_by_sampler"]["paper"].values()), None)

@@ -1,4 +1,4 @@
-"""Each label as a mixture over its own demonstrations' codes, not one Gaussian: a prototype sampler.
+"""Each label as a mixture over its own demonstrations' codes, not one Gaussian: the prototype of the mixture sampler, now drawn with it.
 
 A label's 9 training demonstrations (default build) differ in every other group: the `long` ones are 6 hard
 and 4 soft by the simulator's hidden intents, so one Gaussian's mean sits between a soft and a hard press,
@@ -24,6 +24,7 @@ from checkpoints_cli import load, run, share_in_scenes  # beside this script
 from datamodules import WeakLabelDataModule
 from weaklfd.conditioning import sample_product
 from weaklfd.evaluation import held_out_scenes
+from weaklfd.label_mixtures import LabelMixtures
 from weaklfd.schema import COMPOSED_GROUPS
 
 N = 100
@@ -39,28 +40,15 @@ def diagnose(ckpt: str, data: str) -> None:
     dm.setup("fit")
     ts = dm.train_set  # the demonstrations the label Gaussians were fitted on
     _, mean, _ = m.encode(ts.images.float() / 255.0, ts.trajectories.float())
-    scale = mean.std(0)
-    axes = m.hparams.group_axes
     composed = [s.group_index(name) for name in COMPOSED_GROUPS[s.task]]
     gen = torch.Generator().manual_seed(0)
 
     def score(draw, spec) -> float:
         return share_in_scenes(m, lab, scenes, draw, spec)
 
-    def mixture(spec: dict[int, int], h: float):
-        members = [torch.nonzero(ts.labels[:, j] == l).flatten() for j, l in sorted(spec.items())]
-        tuples = torch.tensor(list(itertools.product(*[x.tolist() for x in members])))  # (M, K)
-        codes = mean[tuples]  # (M, K, Z): equal widths, so the product's mean is the tuple's average
-        centre = codes.mean(1)
-        on = [axes[j] for j in composed]
-        spread = ((codes[..., on] - centre[:, None, on]) / (h * scale[on])).pow(2).sum((1, 2))
-        weights = torch.softmax(-0.5 * spread, 0)
-        width = h * scale / len(spec) ** 0.5
-
-        def draw():
-            k = torch.multinomial(weights, N, replacement=True, generator=gen)
-            return centre[k] + width * torch.randn(N, mean.shape[1], generator=gen)
-        return draw, float(1.0 / weights.pow(2).sum())
+    def mixture(spec: dict[int, int], h: float):  # the package's sampler on these codes (it began here, as a prototype)
+        mix = LabelMixtures(mean, ts.labels, tuple(m.hparams.group_sizes), tuple(m.hparams.group_axes), bandwidth=h)
+        return (lambda: mix.sample(spec, N, gen)), mix.effective_tuples(spec)
 
     singles = [{j: l} for j in range(len(s.groups)) for l in range(len(s.groups[j].labels))]
     comps = [dict(zip(composed, labs)) for labs in itertools.product(*(range(len(s.groups[j].labels)) for j in composed))]

@@ -206,6 +206,7 @@ def build_dataset(
     heuristic_thresholds: Mapping[str, Any] | None = None,
     variability: str = "realistic",
     demos_per_label: int | None = None,
+    cooccurrence: str = "random",
 ) -> Path:
     """Simulate every task and write the dataset folder.
 
@@ -222,6 +223,8 @@ def build_dataset(
         demos_per_label: train demonstrations per label of every task (None: the paper's, 10 for
             dabbing and 20 for pouring); the test split is the same whatever the number. Recorded
             in ``robot.json`` and the card when given.
+        cooccurrence: ``random`` (default) or ``balanced``: how the train demonstrations' unlabelled
+            groups are drawn (weaklfd.sim.labels); default simulator only; recorded when balanced.
 
     Returns:
         The folder written.
@@ -250,6 +253,10 @@ def build_dataset(
             check_demos_per_label(demos_per_label)
         except ValueError as err:
             raise DatasetError(str(err)) from None
+    from weaklfd.schema import COOCCURRENCES
+
+    if cooccurrence not in COOCCURRENCES:
+        raise DatasetError(f"unknown cooccurrence {cooccurrence!r}; choices are: {', '.join(COOCCURRENCES)}")
     check_target(out, overwrite)  # fail before minutes of simulation
     if simulate_fn is None:
         simulate_fn = _default_simulate()
@@ -258,11 +265,13 @@ def build_dataset(
             simulate_fn = functools.partial(simulate_fn, variability=variability)
             if demos_per_label is not None:
                 simulate_fn = functools.partial(simulate_fn, demos_per_label=demos_per_label)
-    elif demos_per_label is not None:
-        raise DatasetError("demos_per_label is passed to the default simulator only; give it to your simulate_fn")
+            if cooccurrence != "random":
+                simulate_fn = functools.partial(simulate_fn, cooccurrence=cooccurrence)
+    elif demos_per_label is not None or cooccurrence != "random":
+        raise DatasetError("demos_per_label and cooccurrence are passed to the default simulator only; give them to your simulate_fn")
     from weaklfd.sim.demonstrations import recording_metadata
 
-    metadata = {task: recording_metadata(task, variability) for task in tasks}
+    metadata = {task: recording_metadata(task, variability, cooccurrence) for task in tasks}
     if demos_per_label is not None:
         for task in tasks:
             metadata[task]["demos_per_label"] = demos_per_label

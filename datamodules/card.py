@@ -233,7 +233,9 @@ def render_card(
         + "".join(sorted({f", {m['variability']} demonstrators" for m in (metadata_by_task or {}).values()
                           if simulated and "variability" in m}))
         + "".join(f", {m['demos_per_label']} train demonstrations per label for {t} (the paper: {task_schema(t).demos_per_label})"
-                  for t, m in sorted((metadata_by_task or {}).items()) if simulated and "demos_per_label" in m),
+                  for t, m in sorted((metadata_by_task or {}).items()) if simulated and "demos_per_label" in m)
+        + "".join(sorted({f", {m['cooccurrence']} co-occurrence of the unlabelled groups (the default: random)"
+                          for m in (metadata_by_task or {}).values() if simulated and "cooccurrence" in m})),
         "protocol": "; ".join(
             f"{s.demos_per_label} demonstrations per label for {s.task} ({len(s.labels)} labels = {s.num_train})"
             for s in map(task_schema, ("dabbing", "pouring"))

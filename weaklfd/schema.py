@@ -19,6 +19,7 @@ IMAGE_SIZE = 128
 SIM_PREFIX = "sim_"  # columns holding the simulator's ground truth: never for training
 METADATA_FILE = "robot.json"  # <dataset>/<task>/robot.json: sampling rate, camera, joints (weaklfd.robot.metadata)
 VARIABILITIES = ("realistic", "clean")  # how much the simulated demonstrators vary; the first is the default
+COOCCURRENCES = ("random", "balanced")  # how a simulated demonstration's unlabelled groups are drawn (weaklfd.sim.labels)
 # the groups composed in the compositional experiment (paper: the three effort groups of dabbing)
 COMPOSED_GROUPS: dict[str, tuple[str, ...]] = {"dabbing": ("force", "duration", "speed"), "pouring": ("cup", "side", "amount")}
 

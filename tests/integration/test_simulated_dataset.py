@@ -231,3 +231,25 @@ def test_more_or_fewer_train_demonstrations_keep_the_test_split(dataset_dir):
     assert sorted(more["train"]["label"][100:]) == list(range(10))
     with pytest.raises(ValueError, match="positive integer"):
         simulate("dabbing", 0, demos_per_label=0)
+
+
+def test_balanced_cooccurrence_changes_only_the_unlabelled_intents_of_the_train_split(dataset_dir):
+    from weaklfd.sim.demonstrations import simulate
+
+    paper = {split: _load(dataset_dir, "dabbing", split) for split in ("train", "test")}
+    balanced = simulate("dabbing", 0, cooccurrence="balanced")
+    for column in ("demo_id", "scene_id", "label", "joint_positions", "joint_efforts", "image"):
+        assert np.array_equal(np.stack(balanced["test"][column]), paper["test"][column]), column
+    for column in ("demo_id", "scene_id", "label", "sim_object_xyz"):
+        assert np.array_equal(np.stack(balanced["train"][column]), paper["train"][column]), column
+    schema, labels = task_schema("dabbing"), np.array(balanced["train"]["label"])
+    truth = {g.name: np.array(balanced["train"]["sim_label_" + g.name]) for g in schema.groups}
+    for k, label in enumerate(schema.labels):
+        own = schema.group_of(label)
+        assert (truth[own.name][labels == k] == own.labels.index(label)).all()
+        for g in schema.groups:
+            if g is not own:  # 10 demonstrations: each other label 5 times
+                assert np.bincount(truth[g.name][labels == k], minlength=2).tolist() == [5, 5], (label, g.name)
+    # the default build's are uneven (seed 0: 2 of the 10 `short` demonstrations are hard)
+    short = paper["train"]["label"] == schema.labels.index("short")
+    assert paper["train"]["sim_label_force"][short].sum() == 2

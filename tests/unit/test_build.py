@@ -162,3 +162,11 @@ def test_demos_per_label_must_be_a_positive_integer_and_needs_the_default_simula
     with pytest.raises(DatasetError, match="default simulator"):
         build_dataset(tmp_path / "d", demos_per_label=2, simulate_fn=lambda task, seed, on_progress=None: {}, progress=False)
     assert not (tmp_path / "d").exists()
+
+
+def test_an_unknown_cooccurrence_or_one_for_a_custom_simulator_is_refused(tmp_path):
+    with pytest.raises(DatasetError, match="unknown cooccurrence 'even'; choices are: random, balanced"):
+        build_dataset(tmp_path / "d", cooccurrence="even", progress=False)
+    with pytest.raises(DatasetError, match="default simulator"):
+        build_dataset(tmp_path / "d", cooccurrence="balanced", simulate_fn=lambda task, seed, on_progress=None: {}, progress=False)
+    assert not (tmp_path / "d").exists()

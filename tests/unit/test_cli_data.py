@@ -56,6 +56,7 @@ def test_build_through_the_cli(tmp_path, monkeypatch, capsys):
         (["fly"], "invalid choice: 'fly'"),
         (["data"], "required"),
         (["data", "build", "--task", "wiping"], "invalid choice: 'wiping'"),
+        (["data", "build", "--cooccurrence", "even"], "invalid choice: 'even'"),
         (["data", "show", "x", "--index", "one"], "invalid int value: 'one'"),
     ],
 )

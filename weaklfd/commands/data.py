@@ -20,7 +20,7 @@ from rich.table import Table
 
 from weaklfd.atomic import atomic_files
 from weaklfd.errors import DatasetError
-from weaklfd.schema import TASKS, VARIABILITIES
+from weaklfd.schema import COOCCURRENCES, TASKS, VARIABILITIES
 
 DEFAULT_OUT = "weak-label-lfd"
 
@@ -70,7 +70,8 @@ def build(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     path = build_dataset(args.out, seed=args.seed, tasks=tuple(args.task or TASKS), overwrite=args.overwrite,
-                         variability=args.variability, demos_per_label=args.demos_per_label)
+                         variability=args.variability, demos_per_label=args.demos_per_label,
+                         cooccurrence=args.cooccurrence)
     _summary(path, time.perf_counter() - start, "built")
     return 0
 
@@ -169,6 +170,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--demos-per-label", type=positive_int, default=None, metavar="N",
                    help="train demonstrations per label, each in its own scene (default: the paper's, 10 dabbing, "
                         "20 pouring); the test split is the same for every N")
+    p.add_argument("--cooccurrence", choices=COOCCURRENCES, default=COOCCURRENCES[0],
+                   help="how a train demonstration's unlabelled groups are drawn: random (default, as demonstrators "
+                        "would) or balanced (an experiment: each label's demonstrations cover the other labels evenly)")
     p.set_defaults(run=build)
 
     p = actions.add_parser("import", help="package real recordings (layout: datamodules/RAW_LAYOUT.md)")

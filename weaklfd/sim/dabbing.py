@@ -91,17 +91,20 @@ class DabbingConfig:
 
 
 def sample_factors(
-    rng: np.random.Generator, label: str, cfg: DabbingConfig = DabbingConfig(), variability: str = "clean"
+    rng: np.random.Generator, label: str, cfg: DabbingConfig = DabbingConfig(), variability: str = "clean",
+    truth: dict | None = None,
 ) -> tuple[dict, dict]:
     """Hidden factors of one demonstration given its weak label.
 
     The labelled group's factor is drawn for that label; every other group's true label is drawn at
-    random first, then its factor for that label.
+    random first (or taken from ``truth``, a balanced design's row: the random draw is still made, so
+    the rest of the stream is unchanged), then its factor for that label.
 
     Returns:
         (factors keyed by schema factor name, true label per group name).
     """
-    truth = true_labels(DABBING, label, rng)
+    drawn = true_labels(DABBING, label, rng)
+    truth = drawn if truth is None else truth
     clean = check_variability(variability) == "clean"
 
     def draw(name: str, integer: bool = False) -> float:

@@ -30,6 +30,7 @@ from weaklfd.sim.scene import (
     sample_dabbing_scene,
     sample_pouring_scene,
 )
+from weaklfd.sim.labels import balanced_design, check_cooccurrence
 from weaklfd.sim.variability import check_variability
 
 # IK seeds at each kind of demonstration's start pose, found once by random-restart IK (picking the
@@ -87,12 +88,12 @@ class _Demo:
     ik_seed: tuple[float, ...]  # (J,) start of the IK path
 
 
-def _plan(schema: TaskSchema, scene: Scene, label: str, rng: np.random.Generator, variability: str):
+def _plan(schema: TaskSchema, scene: Scene, label: str, rng: np.random.Generator, variability: str, truth: dict | None):
     if schema.task == "dabbing":
-        factors, truth = dabbing.sample_factors(rng, label, variability=variability)
+        factors, truth = dabbing.sample_factors(rng, label, variability=variability, truth=truth)
         path, force = dabbing.plan(scene, factors, rng, variability=variability)
         return factors, truth, path, np.zeros(len(path)), force, np.zeros(len(path))
-    factors, truth = pouring.sample_factors(rng, label, variability=variability)
+    factors, truth = pouring.sample_factors(rng, label, variability=variability, truth=truth)
     path, roll, payload = pouring.plan(scene, factors, truth, rng, variability=variability)
     return factors, truth, path, roll, np.zeros((len(path), 3)), payload
 
@@ -149,7 +150,7 @@ def default_camera() -> Kinect2Camera:
     return Kinect2Camera()
 
 
-def recording_metadata(task: str, variability: str = "realistic") -> dict[str, Any]:
+def recording_metadata(task: str, variability: str = "realistic", cooccurrence: str = "random") -> dict[str, Any]:
     """The ``robot.json`` content of a simulated task: sampling rate, camera, joints, effort model."""
     arm, camera = PR2Arm(), default_camera()
     effort_model = {
@@ -178,6 +179,7 @@ def recording_metadata(task: str, variability: str = "realistic") -> dict[str, A
         "sampling_note": "10 Hz: 240 steps are 24 s; the fastest simulated joint motion stays within every URDF "
                          "velocity limit at this rate (fastest: the pouring tilt, about 2/3 of the wrist-roll limit)",
         "variability": variability,
+        **({} if cooccurrence == "random" else {"cooccurrence": cooccurrence}),  # the default build's file unchanged
         "effort_model": effort_model,
         "workspace_m": {"x": list(scene["x_range"]), "y": list(scene["y_range"])},
         "first_frame": "the head camera's image at step 0, with the forearm, wrist and gripper drawn from the URDF "
@@ -245,6 +247,7 @@ def simulate(
     noise: SimulatorNoise = SimulatorNoise(),
     variability: str = "realistic",
     demos_per_label: int | None = None,
+    cooccurrence: str = "random",
 ) -> dict[str, dict[str, list]]:
     """Simulate the train and test splits of one task.
 
@@ -263,16 +266,29 @@ def simulate(
         noise: sensor noise.
         variability: ``realistic`` (human-like demonstrators, the default) or ``clean``.
         demos_per_label: train demonstrations per label; None: the paper's (the schema's).
+        cooccurrence: ``random`` (the default) or ``balanced``: how the train demonstrations' unlabelled
+            groups are drawn (:mod:`weaklfd.sim.labels`). Balanced keeps every random stream (scenes,
+            factor draws and noise come from the same positions) and the test split as they are.
     """
     check_variability(variability)
+    check_cooccurrence(cooccurrence)
     if demos_per_label is not None:
         check_demos_per_label(demos_per_label)
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # thousands of tiny kinematics ops: extra threads only contend (20x slower on a busy box)
     try:
-        return _simulate(task_schema(task), seed, on_progress, noise, variability, demos_per_label)
+        return _simulate(task_schema(task), seed, on_progress, noise, variability, demos_per_label, cooccurrence)
     finally:
         torch.set_num_threads(threads)
+
+
+def _designs(schema: TaskSchema, seed: int, train_labels: list[str], cooccurrence: str) -> dict[str, list[dict]]:
+    """Per label, the true labels its train demonstrations take (balanced), from a stream of their own;
+    empty for ``random`` (each demonstration draws its own)."""
+    if cooccurrence == "random":
+        return {}
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 2]))
+    return {label: balanced_design(schema, label, train_labels.count(label), rng) for label in schema.labels}
 
 
 def check_demos_per_label(n) -> None:
@@ -293,7 +309,8 @@ def paper_plan(schema: TaskSchema, seed: int, camera: Kinect2Camera, arm: PR2Arm
 
 
 def _simulate(
-    schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None
+    schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None,
+    cooccurrence: str = "random",
 ) -> dict[str, dict[str, list]]:
     task = schema.task
     arm, camera = PR2Arm(), default_camera()
@@ -310,10 +327,12 @@ def _simulate(
         items += [(len(plan) + n, "train", first_scene + n, label, np.random.default_rng(r))
                   for n, (label, r) in enumerate(zip(extra_plan, extra_rngs))]
 
+    designs = _designs(schema, seed, [label for _, split, _, label, _ in items if split == "train"], cooccurrence)
     demos = []
     for _, split, scene_id, label, rng in items:
         scene = test_scenes[scene_id] if split == "test" else _sample_scene(task, rng, camera, arm)
-        factors, truth, path, roll, force, payload = _plan(schema, scene, label, rng, variability)
+        truth = designs[label].pop() if split == "train" and designs else None
+        factors, truth, path, roll, force, payload = _plan(schema, scene, label, rng, variability, truth)
         ik_seed = IK_SEEDS["dabbing" if task == "dabbing" else "pouring/" + truth["side"]]
         demos.append(_Demo(split, scene_id, scene, label, factors, truth, path, roll, force, payload, ik_seed))
 

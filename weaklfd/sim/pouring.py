@@ -85,10 +85,12 @@ class PouringConfig:
 
 
 def sample_factors(
-    rng: np.random.Generator, label: str, cfg: PouringConfig = PouringConfig(), variability: str = "clean"
+    rng: np.random.Generator, label: str, cfg: PouringConfig = PouringConfig(), variability: str = "clean",
+    truth: dict | None = None,
 ) -> tuple[dict, dict]:
     """Hidden factors of one pouring demonstration given its weak label (see dabbing.sample_factors)."""
-    truth = true_labels(POURING, label, rng)
+    drawn = true_labels(POURING, label, rng)
+    truth = drawn if truth is None else truth
     clean = check_variability(variability) == "clean"
     if truth["side"] == "behind":
         azimuth = 0.0

@@ -253,10 +253,12 @@ def build_dataset(
             check_demos_per_label(demos_per_label)
         except ValueError as err:
             raise DatasetError(str(err)) from None
-    from weaklfd.schema import COOCCURRENCES
+    from weaklfd.sim.labels import check_cooccurrence
 
-    if cooccurrence not in COOCCURRENCES:
-        raise DatasetError(f"unknown cooccurrence {cooccurrence!r}; choices are: {', '.join(COOCCURRENCES)}")
+    try:
+        check_cooccurrence(cooccurrence)
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
     check_target(out, overwrite)  # fail before minutes of simulation
     if simulate_fn is None:
         simulate_fn = _default_simulate()

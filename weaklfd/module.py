@@ -562,15 +562,18 @@ class WeakLabelModule(LossTerms, L.LightningModule):
 
     def configure_optimizers(self):
         hp = self.hparams
-        disc = set(self.regularizer.discriminator.parameters()) if self.regularizer.adversarial else set()
-        ae = [p for p in self.parameters() if p not in disc]
+        # lists in the modules' order, never a set: a resumed fit matches the saved optimiser state to
+        # the parameters by position, and a set's order changes from one process to the next (an AAE
+        # resumed with its discriminator's Adam moments on the wrong tensors, and crashed)
+        disc = list(self.regularizer.discriminator.parameters()) if self.regularizer.adversarial else []
+        ae = [p for p in self.parameters() if all(p is not q for q in disc)]
         # fused: one kernel for every parameter's update instead of a Python loop of ~10 ops per tensor;
         # the same update (a training step is faster: weaklfd bench speedups)
         fused = all(p.device.type in ("cpu", "cuda") for p in self.parameters())
         opt = torch.optim.Adam(ae, lr=hp.lr, betas=tuple(hp.betas), eps=hp.eps, weight_decay=hp.weight_decay, fused=fused)
         if not disc:
             return opt
-        return opt, torch.optim.Adam(list(disc), lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps, fused=fused)
+        return opt, torch.optim.Adam(disc, lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps, fused=fused)
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
         task = checkpoint.get("hyper_parameters", {}).get("task")

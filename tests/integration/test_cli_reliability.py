@@ -121,3 +121,18 @@ def test_a_kill_while_a_checkpoint_is_serialised_keeps_the_old_file(tmp_path, mo
     except KeyboardInterrupt:
         pass
     assert target.read_bytes() == before and os.listdir(target.parent) == ["last.ckpt"]
+
+
+def test_an_adversarial_fit_resumes_with_its_optimiser_state_on_the_right_parameters(tmp_path, dataset_dir):
+    # two optimisers; the discriminator's once came from a set, whose order changed between processes,
+    # so the resumed Adam moments landed on tensors of other shapes and the first step crashed
+    aae = ["--model.regularizer", "weaklfd.nn.AdversarialUniform", "--trainer.logger.init_args.version", "0"]
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, *aae, "--trainer.max_epochs", "1") == 0
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, *aae, "--ckpt_path", "last") == 0
+    ckpt = read_checkpoint(tmp_path / "smoke/version_0/checkpoints/last.ckpt")
+    assert ckpt["epoch"] == 1
+    module = load_module(tmp_path / "smoke/version_0/checkpoints/last.ckpt")
+    groups = [list(module.parameters()), list(module.regularizer.discriminator.parameters())]
+    groups[0] = [p for p in groups[0] if all(p is not q for q in groups[1])]
+    for params, saved in zip(groups, ckpt["optimizer_states"]):
+        assert [tuple(saved["state"][i]["exp_avg"].shape) for i in range(len(params))] == [tuple(p.shape) for p in params]

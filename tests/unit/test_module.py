@@ -72,9 +72,11 @@ def test_aae_steps_both_optimisers(datamodule):
     assert any(not torch.equal(a, b) for a, b in zip(disc, module.regularizer.discriminator.parameters()))
     assert any(not torch.equal(a, b) for a, b in zip(enc, module.trajectory_encoder.parameters()))
     opt_ae, opt_disc = module.optimizers()
-    assert {id(p) for g in opt_disc.optimizer.param_groups for p in g["params"]} == {
-        id(p) for p in module.regularizer.discriminator.parameters()
-    }
+    # in the modules' order (a resume matches saved optimiser state by position), not just the same set
+    assert [id(p) for p in opt_disc.optimizer.param_groups[0]["params"]] == [id(p) for p in module.regularizer.discriminator.parameters()]
+    assert [id(p) for p in opt_ae.optimizer.param_groups[0]["params"]] == [
+        id(p) for n, p in module.named_parameters() if not n.startswith("regularizer.discriminator.")
+    ]
     assert not {id(p) for g in opt_ae.optimizer.param_groups for p in g["params"]} & {
         id(p) for p in module.regularizer.discriminator.parameters()
     }

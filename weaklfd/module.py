@@ -560,13 +560,21 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         self._log_epoch_means("test")
         self._log_accuracy("test")
 
-    def configure_optimizers(self):
-        hp = self.hparams
-        # lists in the modules' order, never a set: a resumed fit matches the saved optimiser state to
-        # the parameters by position, and a set's order changes from one process to the next (an AAE
-        # resumed with its discriminator's Adam moments on the wrong tensors, and crashed)
+    def optimised_parameters(self) -> list[list[torch.nn.Parameter]]:
+        """The parameters of each optimiser: the autoencoder's, then the discriminator's (AAE only).
+
+        Lists in the modules' order, never a set: a resumed fit matches the saved optimiser state to
+        the parameters by position, and a set's order changes from one process to the next (before
+        3e72528 an AAE resumed with its discriminator's Adam moments on the wrong tensors, and crashed).
+        """
         disc = list(self.regularizer.discriminator.parameters()) if self.regularizer.adversarial else []
         ae = [p for p in self.parameters() if all(p is not q for q in disc)]
+        return [ae, disc] if disc else [ae]
+
+    def configure_optimizers(self):
+        hp = self.hparams
+        ae, *rest = self.optimised_parameters()
+        disc = rest[0] if rest else []
         # fused: one kernel for every parameter's update instead of a Python loop of ~10 ops per tensor;
         # the same update (a training step is faster: weaklfd bench speedups)
         fused = all(p.device.type in ("cpu", "cuda") for p in self.parameters())
@@ -581,6 +589,22 @@ class WeakLabelModule(LossTerms, L.LightningModule):
             from weaklfd.checkpoint import CheckpointError
 
             raise CheckpointError(f"the checkpoint is a {task} model; this run is {self.hparams.task}")
+        self._check_optimiser_state(checkpoint.get("optimizer_states", []))
+
+    def _check_optimiser_state(self, saved: list[dict]) -> None:
+        """CheckpointError where a saved optimiser's moments do not have its parameters' shapes (an AAE
+        checkpoint written before 3e72528 kept its discriminator's in a process-dependent order):
+        resuming from it would step on the wrong tensors, or crash."""
+        from weaklfd.checkpoint import CheckpointError
+
+        for k, (params, opt) in enumerate(zip(self.optimised_parameters(), saved)):
+            state = opt.get("state", {})
+            bad = [i for i, p in enumerate(params) if "exp_avg" in state.get(i, {}) and tuple(state[i]["exp_avg"].shape) != tuple(p.shape)]
+            if bad:
+                raise CheckpointError(
+                    f"the checkpoint's optimiser {k} state does not fit its parameters ({len(bad)} of {len(params)} tensors have other shapes; "
+                    "an AAE checkpoint saved before weaklfd 3e72528): it cannot be resumed; start the fit afresh or load its weights only"
+                )
 
     def load_state_dict(self, state_dict, strict: bool = True, assign: bool = False):
         """As torch's, but the demonstration codes take the stored size, and a state saved before they

@@ -137,6 +137,13 @@ class MetricsHistory(L.Callback):
         path = Path(folder) / METRICS_FILE
         return {path.resolve(): path.read_text(encoding="utf-8")} if path.is_file() else {}
 
+    def restore_lost(self) -> None:
+        """Write back a snapshotted metrics.csv that is gone: the CSV logger drops it when it starts,
+        and a fit refused before training (a checkpoint it cannot resume) would otherwise lose it."""
+        for path, text in self.snapshots.items():
+            if not path.exists():
+                atomic_write_text(path, text)
+
     def on_train_start(self, trainer: L.Trainer, pl_module: L.LightningModule) -> None:
         if not trainer.ckpt_path or not trainer.is_global_zero:
             return

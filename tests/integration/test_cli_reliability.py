@@ -123,7 +123,7 @@ def test_a_kill_while_a_checkpoint_is_serialised_keeps_the_old_file(tmp_path, mo
     assert target.read_bytes() == before and os.listdir(target.parent) == ["last.ckpt"]
 
 
-def test_an_adversarial_fit_resumes_with_its_optimiser_state_on_the_right_parameters(tmp_path, dataset_dir):
+def test_an_adversarial_fit_resumes_with_its_optimiser_state_on_the_right_parameters(tmp_path, dataset_dir, capsys):
     # two optimisers; the discriminator's once came from a set, whose order changed between processes,
     # so the resumed Adam moments landed on tensors of other shapes and the first step crashed
     aae = ["--model.regularizer", "weaklfd.nn.AdversarialUniform", "--trainer.logger.init_args.version", "0"]
@@ -136,3 +136,11 @@ def test_an_adversarial_fit_resumes_with_its_optimiser_state_on_the_right_parame
     groups[0] = [p for p in groups[0] if all(p is not q for q in groups[1])]
     for params, saved in zip(groups, ckpt["optimizer_states"]):
         assert [tuple(saved["state"][i]["exp_avg"].shape) for i in range(len(params))] == [tuple(p.shape) for p in params]
+    # a checkpoint written the old way (moments out of order) is refused in one line, not resumed
+    state = ckpt["optimizer_states"][1]["state"]
+    state[0], state[2] = state[2], state[0]
+    shuffled = tmp_path / "shuffled.ckpt"
+    torch.save(ckpt, shuffled)
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, *aae, "--trainer.max_epochs", "3", "--ckpt_path", str(shuffled)) == 2
+    assert "optimiser 1 state does not fit its parameters" in capsys.readouterr().err
+    assert sorted({r["epoch"] for r in _rows(tmp_path / "smoke/version_0/metrics.csv")}) == ["0", "1"]  # nothing lost

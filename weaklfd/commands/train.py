@@ -145,10 +145,15 @@ class WeakLFDCLI(LightningCLI):
                     stack.enter_context(warnings.catch_warnings())
                     warnings.filterwarnings("ignore", message="Experiment logs directory .* exists and is not empty")
                 stack.enter_context(run_folder_lock(log_dir))
+            history = MetricsHistory(MetricsHistory.snapshot(log_dir) if log_dir is not None else {})
             if subcommand == "fit" and log_dir is not None:
-                self.trainer.callbacks.append(MetricsHistory(MetricsHistory.snapshot(self.trainer.log_dir)))
+                self.trainer.callbacks.append(history)
             self.release_logs()  # every check passed: now Lightning's start-up lines may show
-            super()._run_subcommand(subcommand)
+            try:
+                super()._run_subcommand(subcommand)
+            except BaseException:
+                history.restore_lost()
+                raise
         if subcommand == "fit":
             _report_fit(self.trainer)
 

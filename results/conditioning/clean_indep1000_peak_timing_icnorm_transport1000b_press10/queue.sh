@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # press10's VAE-weak recipe on the clean build (/work/data-clean: `weaklfd data build --out /work/data-clean --task dabbing
-# --demonstrators clean`), three seeds, each fit started on the core that results/dabbing_press10/queue.sh frees first
+# --variability clean`, train e2712cdc, test f8e578b7, rebuilt byte-identical in session 32), three seeds, each fit started on the core that results/dabbing_press10/queue.sh frees first
 # (session 32). Rerun as it is to go on: finished runs are reused, unfinished ones resume from their last.ckpt. Then:
 #   weaklfd reproduce --task dabbing --out results/conditioning/clean_indep1000_peak_timing_icnorm_transport1000b_press10 \
 #     --recipes results/conditioning/clean_indep1000_peak_timing_icnorm_transport1000b_press10/recipes \

@@ -568,20 +568,20 @@ class WeakLabelModule(LossTerms, L.LightningModule):
         3e72528 an AAE resumed with its discriminator's Adam moments on the wrong tensors, and crashed).
         """
         disc = list(self.regularizer.discriminator.parameters()) if self.regularizer.adversarial else []
-        ae = [p for p in self.parameters() if all(p is not q for q in disc)]
+        ids = {id(p) for p in disc}
+        ae = [p for p in self.parameters() if id(p) not in ids]
         return [ae, disc] if disc else [ae]
 
     def configure_optimizers(self):
         hp = self.hparams
-        ae, *rest = self.optimised_parameters()
-        disc = rest[0] if rest else []
+        ae, *disc = self.optimised_parameters()  # disc: [] or [the discriminator's parameters]
         # fused: one kernel for every parameter's update instead of a Python loop of ~10 ops per tensor;
         # the same update (a training step is faster: weaklfd bench speedups)
         fused = all(p.device.type in ("cpu", "cuda") for p in self.parameters())
         opt = torch.optim.Adam(ae, lr=hp.lr, betas=tuple(hp.betas), eps=hp.eps, weight_decay=hp.weight_decay, fused=fused)
         if not disc:
             return opt
-        return opt, torch.optim.Adam(disc, lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps, fused=fused)
+        return opt, torch.optim.Adam(disc[0], lr=hp.discriminator_lr, betas=tuple(hp.betas), eps=hp.eps, fused=fused)
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
         task = checkpoint.get("hyper_parameters", {}).get("task")

@@ -1,4 +1,5 @@
-# dabbing: VAE, Gaussian prior, weak labels: the project's default settings.
+# dabbing: VAE, Gaussian prior, weak labels: the project's default settings
+# (since 2026-12-22 with the loss terms of results/dabbing_press10, the best six-variant study on this build).
 # The paper's exact settings are recipes/paper/vae_weak.yaml; what differs here and why: README, "What the paper leaves
 # unsaid, and what we chose" (measured in results/conditioning/).
 #   weaklfd fit --config recipes/vae_weak.yaml
@@ -19,6 +20,13 @@ model:
   position_adversary: 300.0  # c must not predict the object positions (paper: none)
   decoder_width: 64  # paper 20
   time_features: 6  # Fourier features of time into the decoder (paper: none)
+  independence_weight: 1000.0  # paper: none; the concept axes' dependence penalised (normalised HSIC)
+  peak_weight: 100.0  # paper: none; the squared error of each channel's max and min over time (the press's peak is the force label)
+  timing_weight: 10.0  # paper: none; the squared error of each channel's peak and dip times (fractions of T); speed is when the press peaks
+  timing_temperature: 0.02  # the softmax over time that finds those peak times (0.05 did nothing)
+  image_code_norm: true  # paper: none; i standardised over the batch, so it cannot shrink; evaluated with its training statistics
+  transport_weight: 1000.0  # paper: none; the dab decoded from c in another scene keeps its place relative to the cube
+  press_transport_weight: 10.0  # paper: none; the trajectory decoded from c in another scene applies the demonstration's own force
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -71,7 +71,9 @@ def test_experiment_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
 PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")
-DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_code_dim", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features"}
+DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_code_dim", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features",
+              "independence_weight", "peak_weight", "timing_weight", "timing_temperature", "image_code_norm", "transport_weight",
+              "press_transport_weight"}
 DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": set()}  # the scene augmentation: measured on dabbing only
 
 
@@ -106,3 +108,11 @@ def test_recipes_keep_the_paper_settings(recipe: Path):
     assert not set().union(*DATA_DEVIATIONS.values()) & set(cfg["data"])  # nor our augmentation
     # sizes that come from the data are linked, never written in a recipe
     assert not {"group_sizes", "group_axes", "trajectory_shape", "task"} & set(model)
+
+
+@pytest.mark.parametrize("variant", ["vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak"])
+def test_dabbing_defaults_are_the_recipes_the_six_variant_study_measured(variant: str):
+    # the README's "All six variants on press10's recipe" table is the defaults' record: keep the two in step
+    study = RECIPES.parent / "results" / "dabbing_press10" / "recipes" / f"{variant}.yaml"
+    cfg, ref = yaml.safe_load((RECIPES / f"{variant}.yaml").read_text()), yaml.safe_load(study.read_text())
+    assert (cfg["model"], cfg["data"], cfg["seed_everything"]) == (ref["model"], ref["data"], ref["seed_everything"])

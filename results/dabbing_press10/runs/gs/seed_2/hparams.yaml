@@ -1,0 +1,73 @@
+_instantiator: lightning.pytorch.cli.instantiate_module
+alpha: 1.0
+batch_size: 8
+beta: 1.0
+beta_unaligned: 3.0
+betas:
+- 0.9
+- 0.999
+build_seed: 0
+copies: 10
+decoder_width: 64
+discriminator_lr: 0.001
+effort_weight: 1.0
+eps: 1.0e-08
+gamma: 0.0
+group_axes:
+- 0
+- 1
+- 2
+- 3
+- 4
+group_sizes:
+- 2
+- 2
+- 2
+- 2
+- 2
+image_code_dim: 2
+image_code_noise: 0.0
+image_code_norm: true
+image_encoder: keypoints
+independence_groups: null
+independence_spatial: train
+independence_weight: 1000.0
+keypoint_weight: 0.0
+label_entropy_weight: 0.0
+latent_dim: 8
+lr: 0.001
+max_shift: 20
+noise_seed: 2
+noise_std: 0.01
+num_workers: 0
+pan_rotation: 0.1
+path: weak-label-lfd
+peak_weight: 100.0
+position_adversary: 300.0
+press_transport_weight: 10.0
+regularizer:
+  class_path: weaklfd.nn.GumbelSoftmaxGroups
+  init_args:
+    anneal_rate: 0.0003
+    hard: false
+    label_logits: true
+    tau_min: 0.5
+    tau_start: 1.0
+scene_shuffle_pairing: random
+scene_shuffle_spatial: train
+scene_shuffle_weight: 0.0
+scene_to_efforts: decoder
+scene_weight: 100.0
+seed: 0
+swap_weight: 0.0
+task: dabbing
+time_features: 6
+timing_temperature: 0.02
+timing_weight: 10.0
+trajectory_code_dim: 32
+trajectory_shape: !!python/tuple
+- 240
+- 14
+transport_weight: 1000.0
+val_fraction: 0.1
+weight_decay: 0.0

@@ -205,6 +205,29 @@ def _axes_table(model: WeakLabelModel) -> str:
     )
 
 
+# the loss terms beyond the paper's three, as the card names them (module.py documents each)
+EXTRA_TERMS = {
+    "scene_weight": "scene-position loss on i",
+    "position_adversary": "position adversary on c",
+    "keypoint_weight": "keypoint attention loss",
+    "independence_weight": "concept-axis dependence (HSIC)",
+    "peak_weight": "channel peak error",
+    "timing_weight": "peak-timing error",
+    "transport_weight": "dab transported to another scene",
+    "press_transport_weight": "press transported to another scene",
+    "swap_weight": "axis-swap consistency",
+    "scene_shuffle_weight": "effort decode in a shuffled scene",
+    "label_entropy_weight": "head entropy on unlabelled groups",
+}
+
+
+def _loss_text(hp: dict) -> str:
+    terms = [f"{hp['alpha']} x MSE", f"{hp['beta']} x regulariser", f"{hp['gamma']} x weak-label cross-entropy"]
+    terms += [f"{hp[k]} x {name}" for k, name in EXTRA_TERMS.items() if hp.get(k)]
+    norm = "; the image code is standardised over the batch (`image_code_norm`)" if hp.get("image_code_norm") else ""
+    return "Loss: " + " + ".join(terms) + norm + "."
+
+
 def _architecture(config: dict) -> str:
     hp = config["hyper_parameters"]
     steps, channels = hp["trajectory_shape"]
@@ -215,8 +238,7 @@ def _architecture(config: dict) -> str:
         f"a trajectory encoder maps the trajectory to tau (|tau| = {hp['trajectory_code_dim']}); an MLP maps "
         f"(i, tau) to the posterior over the latent c (|c| = {hp['latent_dim']}); a temporal convolutional "
         f"decoder maps (c, i) back to the trajectory. One classifier head per concept group reads its own "
-        f"axis c_j. Loss: {hp['alpha']} x MSE + {hp['beta']} x regulariser + {hp['gamma']} x weak-label "
-        f"cross-entropy. After training, one Gaussian over c per label (fitted to the posterior samples of "
+        f"axis c_j. {_loss_text(hp)} After training, one Gaussian over c per label (fitted to the posterior samples of "
         f"that label's demonstrations) is stored with the weights; generation draws c from them."
     )
 

@@ -49,6 +49,11 @@ EXAMPLES_DIR = "examples"
 FORMAT = "weaklfd-export"
 FORMAT_VERSION = 1
 DTYPES = {"float32": torch.float32, "float16": torch.float16}
+# kept float32 in a float16 export of a model with `image_code_norm`: its image code is divided by the code's std over
+# the training scenes (0.03 for the README's VAE-weak), which multiplies the encoder's float16 rounding some thirty
+# times; cast whole, that model's export changed 3.0% of the heuristic labels, with the image encoder kept 0.02%
+# (the encoder is 1% of that model)
+NORMED_FLOAT32_MODULES = ("image_encoder",)
 PAPER_URL = "https://arxiv.org/abs/2006.09107"
 OPENREVIEW_URL = "https://openreview.net/forum?id=Ldau9eHU-qO"
 # regularisers an export may name: its class_path is imported, so only weaklfd's own are accepted
@@ -250,6 +255,7 @@ class WeakLabelModel(
             "task": self.task,
             "variant": self.variant,
             "dtype": dtype,
+            **({"float32_modules": list(self.float32_modules())} if dtype != "float32" else {}),
             "hyper_parameters": hparams,
             "labels": schema_record(self.schema),
             "group_axes": {g.name: g.axis for g in self.schema.groups},
@@ -257,14 +263,20 @@ class WeakLabelModel(
             **{k: v for k, v in self.info.items() if k not in {"format", "format_version", "task", "variant", "dtype", "hyper_parameters", "labels", "group_axes", "has_label_gaussians", "weaklfd_version"}},
         }
 
+    def float32_modules(self) -> tuple[str, ...]:
+        """The top-level modules a float16 export keeps float32 (the image encoder under ``image_code_norm``)."""
+        return NORMED_FLOAT32_MODULES if self.module.hparams.get("image_code_norm", False) else ()
+
     def state_tensors(self, dtype: str = "float32") -> dict[str, torch.Tensor]:
-        """The state dict as safetensors wants it: contiguous CPU tensors, floats cast to ``dtype``."""
+        """The state dict as safetensors wants it: contiguous CPU tensors, floats cast to ``dtype``
+        (but those of :meth:`float32_modules`, which stay float32)."""
         if dtype not in DTYPES:
             raise PretrainedError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
+        keep = self.float32_modules()
         out = {}
         for name, value in self.module.state_dict().items():
             value = value.detach().cpu()
-            if value.is_floating_point():
+            if value.is_floating_point() and name.split(".", 1)[0] not in keep:
                 value = value.to(DTYPES[dtype])
             out[name] = value.contiguous().clone()
         return out

@@ -176,3 +176,14 @@ def test_a_pouring_model_round_trips_renders_and_generates(tmp_path):
     png, rows, json_path, status = session.run("cups", None, "pour fully into the blue cup", 2, 0)
     assert png and len(rows) == 2 and all(r[1].split()[0] in ("red_cup", "blue_cup") for r in rows)
     assert status.startswith("Read as **cup = blue_cup, amount = fully**")
+
+
+def test_the_card_names_every_loss_term_the_recipe_turns_on():
+    from weaklfd.model_card import _loss_text
+
+    paper = {"alpha": 1.0, "beta": 1.0, "gamma": 10.0, "peak_weight": 0.0, "image_code_norm": False}
+    assert _loss_text(paper) == "Loss: 1.0 x MSE + 1.0 x regulariser + 10.0 x weak-label cross-entropy."
+    press10 = {**paper, "gamma": 300.0, "peak_weight": 100.0, "transport_weight": 1000.0, "image_code_norm": True}
+    text = _loss_text(press10)
+    assert "300.0 x weak-label cross-entropy + 100.0 x channel peak error + 1000.0 x dab transported" in text
+    assert "standardised over the batch" in text and "timing" not in text

@@ -97,7 +97,7 @@ def test_float16_export_is_small_and_checked_against_the_checkpoint(smoke_ckpt, 
     check = config["float16_check"]
     assert config["dtype"] == "float16" and check["agreement"] >= 0.99
     assert check["trajectories"] == 2 * 1 * 10 and check["classes_compared"] == 2 * 1 * 10 * 5  # num x scenes x labels (x groups)
-    assert load_file(half / "model.safetensors")["gauss_means"].dtype == torch.float16
+    assert load_file(half / "model.safetensors")["gauss_means"].dtype == torch.float16 and config["float32_modules"] == []
     model = WeakLabelModel.from_pretrained(half)
     assert all(p.dtype == torch.float32 for p in model.module.parameters())  # computed in float32
     a = WeakLabelModel.from_pretrained(export32).generate(scene, "press hard", num=3, seed=1)
@@ -299,3 +299,28 @@ def test_an_export_folder_is_evaluated_like_its_checkpoint(smoke_ckpt, export32,
     assert model["checkpoint_sha256"] == sha256_file(smoke_ckpt) and model["export_dtype"] == "float32"
     assert model["epoch"] == from_ckpt["model"]["epoch"] and model["variant"] == from_ckpt["model"]["variant"]
     assert from_export["single"] == from_ckpt["single"]  # float32 export: the same weights, the same draws
+
+
+def test_a_float16_export_keeps_a_standardised_image_code_s_encoder_float32(tmp_path):
+    # with image_code_norm the code is divided by its (small) std over the training scenes, which would multiply the
+    # encoder's float16 rounding: that encoder stays float32, the rest of the weights are halved
+    from safetensors.torch import load_file
+
+    import weaklfd.nn as nn
+    from weaklfd.module import WeakLabelModule
+
+    torch.manual_seed(0)
+    module = WeakLabelModule(regularizer=nn.GaussianKL(), image_code_norm=True)
+    module.gauss_counts.fill_(10.0)
+    WeakLabelModel(module).save_pretrained(tmp_path / "normed", dtype="float16")
+    tensors = load_file(tmp_path / "normed" / "model.safetensors")
+    floats = {k: v.dtype for k, v in tensors.items() if v.is_floating_point()}
+    assert {d for k, d in floats.items() if k.startswith("image_encoder.")} == {torch.float32}
+    assert {d for k, d in floats.items() if not k.startswith("image_encoder.")} == {torch.float16}
+    assert json.loads((tmp_path / "normed" / "config.json").read_text())["float32_modules"] == ["image_encoder"]
+    loaded = WeakLabelModel.from_pretrained(tmp_path / "normed")
+    assert loaded.module.hparams.image_code_norm and all(p.dtype == torch.float32 for p in loaded.module.parameters())
+    image = torch.rand(3, 128, 128)
+    module.eval(), loaded.module.eval()
+    a, b = module.generate(image, {2: 1}, 2, 0), loaded.module.generate(image, {2: 1}, 2, 0)
+    assert torch.allclose(a["normalized"], b["normalized"], atol=0.05)

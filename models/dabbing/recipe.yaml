@@ -9,9 +9,9 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: results/dabbing/runs
+      save_dir: runs
       name: vae_weak
-      version: seed_0
+      version: readme
       prefix: ''
       flush_logs_every_n_steps: 100
   callbacks:
@@ -86,24 +86,42 @@ trainer:
   plugins: null
   sync_batchnorm: false
   reload_dataloaders_every_n_epochs: 0
-  default_root_dir: results/dabbing/runs/vae_weak/seed_0
+  default_root_dir: null
   enable_autolog_hparams: true
   model_registry: null
 model:
   regularizer:
     class_path: weaklfd.nn.GaussianKL
   latent_dim: 8
-  image_code_dim: 4
+  image_code_dim: 2
   trajectory_code_dim: 32
   alpha: 1.0
-  beta: 0.1
-  gamma: 10.0
-  beta_unaligned: null
-  image_encoder: conv
-  scene_weight: 0.0
-  decoder_width: 20
-  time_features: 0
-  position_adversary: 0.0
+  effort_weight: 1.0
+  beta: 1.0
+  gamma: 300.0
+  beta_unaligned: 3.0
+  image_encoder: keypoints
+  scene_weight: 100.0
+  image_code_noise: 0.0
+  keypoint_weight: 0.0
+  image_code_norm: true
+  decoder_width: 64
+  time_features: 6
+  position_adversary: 300.0
+  peak_weight: 100.0
+  timing_weight: 10.0
+  timing_temperature: 0.02
+  swap_weight: 0.0
+  scene_shuffle_weight: 0.0
+  scene_shuffle_pairing: random
+  scene_shuffle_spatial: train
+  scene_to_efforts: decoder
+  independence_weight: 1000.0
+  independence_groups: null
+  independence_spatial: train
+  label_entropy_weight: 0.0
+  transport_weight: 1000.0
+  press_transport_weight: 10.0
   lr: 0.001
   betas:
   - 0.9
@@ -122,7 +140,8 @@ data:
   val_fraction: 0.1
   seed: 0
   num_workers: 0
+  pan_rotation: 0.1
   build_seed: 0
-run_name: paper-vae_weak
+run_name: vae_weak
 ckpt_path: null
 weights_only: null

@@ -260,7 +260,7 @@ class WeakLabelModel(
             "labels": schema_record(self.schema),
             "group_axes": {g.name: g.axis for g in self.schema.groups},
             "has_label_gaussians": self.module.has_label_gaussians,
-            **{k: v for k, v in self.info.items() if k not in {"format", "format_version", "task", "variant", "dtype", "hyper_parameters", "labels", "group_axes", "has_label_gaussians", "weaklfd_version"}},
+            **{k: v for k, v in self.info.items() if k not in {"format", "format_version", "task", "variant", "dtype", "hyper_parameters", "labels", "group_axes", "has_label_gaussians", "weaklfd_version", "float32_modules"}},
         }
 
     def float32_modules(self) -> tuple[str, ...]:

@@ -320,6 +320,8 @@ def test_a_float16_export_keeps_a_standardised_image_code_s_encoder_float32(tmp_
     assert json.loads((tmp_path / "normed" / "config.json").read_text())["float32_modules"] == ["image_encoder"]
     loaded = WeakLabelModel.from_pretrained(tmp_path / "normed")
     assert loaded.module.hparams.image_code_norm and all(p.dtype == torch.float32 for p in loaded.module.parameters())
+    loaded.save_pretrained(tmp_path / "again", dtype="float32")  # a float32 re-save keeps nothing back, and says so
+    assert "float32_modules" not in json.loads((tmp_path / "again" / "config.json").read_text())
     image = torch.rand(3, 128, 128)
     module.eval(), loaded.module.eval()
     a, b = module.generate(image, {2: 1}, 2, 0), loaded.module.generate(image, {2: 1}, 2, 0)

@@ -19,6 +19,7 @@ import numpy as np
 
 from weaklfd import WeakLabelModel
 from weaklfd.conditioning import SAMPLERS
+from weaklfd.schema import COMPOSED_GROUPS
 
 
 def main() -> None:
@@ -28,15 +29,17 @@ def main() -> None:
     args = p.parse_args()
     model = WeakLabelModel.from_pretrained(args.model)
     scenes = sorted(Path(args.model, "examples").glob("*.png"))
-    spatial = [("lateral", lab) for lab in ("left", "right")] + [("depth", lab) for lab in ("front", "behind")]
-    efforts = list(itertools.product(("soft", "hard"), ("short", "long"), ("slow", "fast")))
+    schema = model.schema
+    spatial = [(g.name, lab) for g in schema.groups if g.modality == "spatial" for lab in g.labels]
+    composed = COMPOSED_GROUPS[schema.task]  # the evaluation's composed groups: force, duration, speed
+    efforts = [dict(zip(composed, labs)) for labs in itertools.product(*(schema.groups[schema.group_index(n)].labels for n in composed))]
     print(f"model {args.model}, {len(scenes)} held-out scenes x {args.num} draws per specification; share whose every label matches")
     print(f"{'sampler':12s} {'effort only':>11s} " + " ".join(f"{'+' + lab:>8s}" for _, lab in spatial) + f" {'all 32':>7s}")
     for sampler in SAMPLERS:
         def share(spec: dict[str, str]) -> float:  # mean over the scenes of the share that matches every label
             return float(np.mean([model.generate(str(s), spec, num=args.num, seed=k, sampler=sampler).accuracy() for k, s in enumerate(scenes)]))
-        effort_only = np.mean([share(dict(zip(("force", "duration", "speed"), e))) for e in efforts])
-        per_spatial = [np.mean([share({g: lab, **dict(zip(("force", "duration", "speed"), e))}) for e in efforts]) for g, lab in spatial]
+        effort_only = np.mean([share(e) for e in efforts])
+        per_spatial = [np.mean([share({g: lab, **e}) for e in efforts]) for g, lab in spatial]
         print(f"{sampler:12s} {effort_only:11.2f} " + " ".join(f"{v:8.2f}" for v in per_spatial) + f" {np.mean(per_spatial):7.2f}")
 
 

@@ -4,7 +4,7 @@ A label Gaussian (:mod:`weaklfd.conditioning`) summarises a label's demonstratio
 covariance. With one weak label per demonstration, a label's few demonstrations differ in every
 other group: on the default build the 9 training demonstrations labelled `long` are hard and soft
 presses, so the Gaussian's mean lies between a soft and a hard press, where the decoder has seen
-nothing (decoded there, `long`'s mean is judged short; ``results/conditioning/README.md``, section 17).
+nothing (decoded there, `long`'s mean is judged short; ``docs/decisions.md``, the sampler row).
 And the product of a composition's Gaussians takes in how each label's demonstrations happen to lie
 in the other groups (8 of the 10 `short` demonstrations are soft, so `hard short *` is drawn
 half-soft).
@@ -31,7 +31,7 @@ from torch import Tensor
 
 from weaklfd.errors import WeakLFDError
 
-BANDWIDTH = 0.1  # h, in units of each axis' std over the demonstrations (measured: section 17)
+BANDWIDTH = 0.1  # h, in units of each axis' std over the demonstrations (measured: 0.3 was worse)
 MAX_TUPLES = 200_000  # a composition with more tuples of demonstrations is drawn from a random subset
 
 

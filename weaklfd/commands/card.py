@@ -1,6 +1,6 @@
 """``weaklfd card``: a model card with measured results, from an export folder and a metrics.json.
 
-    weaklfd card --model models/dabbing --metrics results/dabbing/vae_weak/metrics.json --out model_cards/dabbing-vae_weak.md
+    weaklfd card --model models/dabbing --metrics results/dabbing/hub_model/metrics.json --out model_cards/dabbing-vae_weak.md
 """
 
 from __future__ import annotations

@@ -1,32 +1,40 @@
 # dabbing: GS, Gaussian + Gumbel-Softmax categorical per group, weak labels: the project's default settings
-# (since 2026-12-22 with the loss terms of results/dabbing_press10, the best six-variant study on this build).
-# The paper's exact settings are recipes/paper/gs_weak.yaml; what differs here and why: README, "What the paper leaves
-# unsaid, and what we chose" (measured in results/conditioning/).
+# The paper's exact settings are recipes/paper/gs_weak.yaml; what differs here and why: docs/decisions.md.
 #   weaklfd fit --config recipes/gs_weak.yaml
 seed_everything: 0
 run_name: gs_weak  # runs/gs_weak/version_N
 trainer: shared/trainer.yaml  # the Trainer and callbacks every recipe shares
 model:
-  regularizer:
-    class_path: weaklfd.nn.GumbelSoftmaxGroups
-  latent_dim: 8
-  image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more (results/conditioning/README.md, section 11)
-  alpha: 1.0
-  beta: 1.0  # paper 0.1: with the MSE summed over 240 x 14 values, 0.1 made every nat on c nearly free
-  beta_unaligned: 3.0  # the axes tied to no group: a tighter bottleneck, so nothing is duplicated there
-  gamma: 300.0  # paper 10 (weak variants): too weak against the summed MSE to put each concept on its axis
-  image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
-  scene_weight: 100.0  # auxiliary: i predicts the segmented object positions (paper: none; i was constant)
-  position_adversary: 300.0  # c must not predict the object positions (paper: none)
-  decoder_width: 64  # paper 20
-  time_features: 6  # Fourier features of time into the decoder (paper: none)
-  independence_weight: 1000.0  # paper: none; the concept axes' dependence penalised (normalised HSIC)
-  peak_weight: 100.0  # paper: none; the squared error of each channel's max and min over time (the press's peak is the force label)
-  timing_weight: 10.0  # paper: none; the squared error of each channel's peak and dip times (fractions of T); speed is when the press peaks
-  timing_temperature: 0.02  # the softmax over time that finds those peak times (0.05 did nothing)
-  image_code_norm: true  # paper: none; i standardised over the batch, so it cannot shrink; evaluated with its training statistics
-  transport_weight: 1000.0  # paper: none; the dab decoded from c in another scene keeps its place relative to the cube
-  press_transport_weight: 10.0  # paper: none; the trajectory decoded from c in another scene applies the demonstration's own force
+  network:
+    latent_dim: 8
+    image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more
+    image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
+    image_code_norm: true  # paper: none; i standardised, so it cannot shrink; evaluated with its training statistics
+    decoder_width: 64  # paper 20
+    time_features: 6  # Fourier features of time into the decoder (paper: none)
+    regularizer:
+      class_path: weaklfd.nn.GumbelSoftmaxGroups
+  losses:
+    - class_path: weaklfd.losses.Reconstruction  # alpha: the trajectory MSE, summed over 240 x 14 values
+      init_args: {weight: 1.0}
+    - class_path: weaklfd.losses.LatentRegularization  # beta
+      init_args: {unaligned: 3.0, weight: 1.0}
+    - class_path: weaklfd.losses.WeakLabels  # gamma
+      init_args: {weight: 300.0}
+    - class_path: weaklfd.losses.SceneLandmarks  # paper: none; i predicts the segmented object positions
+      init_args: {weight: 100.0}
+    - class_path: weaklfd.losses.PositionAdversary  # paper: none; c must not predict the object positions
+      init_args: {weight: 300.0}
+    - class_path: weaklfd.losses.Extremes  # paper: none; each channel's max and min over time (the press's peak is the force label)
+      init_args: {weight: 100.0}
+    - class_path: weaklfd.losses.Timing  # paper: none; when each channel peaks and dips (speed is when the press peaks)
+      init_args: {temperature: 0.02, weight: 10.0}
+    - class_path: weaklfd.losses.Independence  # paper: none; the concept axes' dependence (normalised HSIC)
+      init_args: {weight: 1000.0}
+    - class_path: weaklfd.losses.Transport  # paper: none; the dab decoded from c in another scene keeps its place relative to the cube
+      init_args: {weight: 1000.0}
+    - class_path: weaklfd.losses.PressTransport  # paper: none; the trajectory decoded from c in another scene applies the demonstration's own force
+      init_args: {weight: 10.0}
   lr: 0.001
   betas: [0.9, 0.999]
 data:
@@ -34,4 +42,4 @@ data:
   task: dabbing
   batch_size: 8
   copies: 10
-  pan_rotation: 0.1  # paper: none; augmented copies turn scene and arm about the shoulder pan (README: the dab follows the cube)
+  pan_rotation: 0.1  # paper: none; augmented copies turn scene and arm about the shoulder pan (docs/decisions.md)

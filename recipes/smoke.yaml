@@ -34,9 +34,16 @@ trainer:
       init_args:
         samples: 4
 model:
-  regularizer:
-    class_path: weaklfd.nn.GaussianKL
-  gamma: 10.0
+  network:
+    regularizer:
+      class_path: weaklfd.nn.GaussianKL
+  losses:
+    - class_path: weaklfd.losses.Reconstruction  # alpha: the trajectory MSE, summed over 240 x 14 values
+      init_args: {weight: 1.0}
+    - class_path: weaklfd.losses.LatentRegularization  # beta
+      init_args: {weight: 0.1}
+    - class_path: weaklfd.losses.WeakLabels  # gamma
+      init_args: {weight: 10.0}
 data:
   path: weak-label-lfd
   task: dabbing

@@ -50,7 +50,7 @@ def _plain_steps(module, loader, steps: int, warmup: int) -> float:
             start, cpu_start = time.perf_counter(), time.process_time()
         if k == warmup + steps:
             break
-        loss, _ = module._losses(batch, "train", k)
+        loss = module._losses(batch, "train", k)[0]
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
@@ -106,7 +106,7 @@ class _LossRecorder(L.Callback):
 def reference_layout(module):
     """``module`` as the project ran before its speed-ups: Adam's per-parameter loop (not fused) and
     the image convolutions in contiguous (NCHW) memory. In place; returns the module."""
-    encoder = module.image_encoder
+    encoder = module.net.image_encoder
     if hasattr(encoder, "memory_format"):
         encoder.memory_format = torch.contiguous_format  # instance attribute: this module only
         encoder.convs.to(memory_format=torch.contiguous_format)
@@ -204,12 +204,13 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
     spent = {p: 0.0 for p in parts}
     started = {}
     handles = []
+    owners = {"heads": module.weak_labels} if module.weak_labels is not None else {}
     for name in parts:
-        sub = getattr(module, name)
+        sub = getattr(owners.get(name, module.net), name)
         handles.append(sub.register_forward_pre_hook(lambda m, a, name=name: started.__setitem__(name, clock())))
         handles.append(sub.register_forward_hook(lambda m, a, o, name=name: spent.__setitem__(name, spent[name] + clock() - started[name])))
     # the regulariser's sample() is not its forward: time it by wrapping the bound method
-    sample = module.regularizer.sample
+    sample = module.net.regularizer.sample
 
     def timed_sample(*args, **kwargs):
         t0 = clock()
@@ -217,7 +218,7 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
         spent["regularizer"] += clock() - t0
         return out
 
-    module.regularizer.sample = timed_sample
+    module.net.regularizer.sample = timed_sample
     totals = {"data": 0.0, "losses": 0.0, "backward": 0.0, "optimizer": 0.0, "step": 0.0}
     loader = iter(dm.train_dataloader())
     from torch.profiler import ProfilerActivity, profile
@@ -231,7 +232,7 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
         t0 = clock()
         batch = next(loader)
         t1 = clock()
-        loss, _ = module._losses(batch, "train", k)
+        loss = module._losses(batch, "train", k)[0]
         t2 = clock()
         optimizer.zero_grad()
         loss.backward()
@@ -241,7 +242,7 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
         for key, dt in (("data", t1 - t0), ("losses", t2 - t1), ("backward", t3 - t2), ("optimizer", t4 - t3), ("step", t4 - t0)):
             totals[key] += dt
     prof.__exit__(None, None, None)
-    module.regularizer.sample = sample
+    module.net.regularizer.sample = sample
     for h in handles:
         h.remove()
     per = {k: v / steps for k, v in totals.items()}
@@ -250,7 +251,7 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
     ops = sorted(prof.key_averages(), key=lambda e: -e.self_cpu_time_total)[:top]
     table = [(e.key, e.self_cpu_time_total / 1e3 / steps, e.count // steps) for e in ops]  # ms per step, calls per step
     return {"per_step": per, "forward": forward, "ops": table, "steps": steps, "threads": torch.get_num_threads(),
-            "parameters": {p: sum(x.numel() for x in getattr(module, p).parameters()) for p in parts}}
+            "parameters": {p: sum(x.numel() for x in getattr(owners.get(p, module.net), p).parameters()) for p in parts}}
 
 
 def bench_eval(
@@ -263,7 +264,6 @@ def bench_eval(
     codes is used: the cost does not depend on the weights. Also times the project's tool FK against
     pytorch-kinematics' ``forward_kinematics`` on the same joint batch (``fk_batch`` poses).
     """
-    from weaklfd.checkpoint import load_module
     from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler, single_label_scores
     from weaklfd.robot.fast_fk import SerialArmKinematics
     from weaklfd.robot.kinematics import PR2Arm
@@ -271,13 +271,15 @@ def bench_eval(
     if ckpt is None:
         from weaklfd.callbacks import LabelGaussianCallback
 
-        module, dm = _module_and_loader(data, "dabbing")
-        module.channel_min.copy_(dm.normalizer.minimum)
-        module.channel_max.copy_(dm.normalizer.maximum)
-        LabelGaussianCallback(samples=2).fit(module, dm.train_set)
-        module.eval()
+        trained, dm = _module_and_loader(data, "dabbing")
+        trained.net.channel_min.copy_(dm.normalizer.minimum)
+        trained.net.channel_max.copy_(dm.normalizer.maximum)
+        LabelGaussianCallback(samples=2).fit(trained, dm.train_set)
+        module = trained.net.eval()
     else:
-        module = load_module(ckpt)
+        from weaklfd.pretrained import load_model
+
+        module = load_model(ckpt).net
     schema = module.schema
     labeler = make_labeler(module)
     demos = load_demos(data, schema, "test", module.channel_min, module.channel_max)
@@ -306,4 +308,4 @@ def bench_eval(
 
 
 def schema_steps(module) -> int:
-    return int(module.hparams.trajectory_shape[0])
+    return int(module.config.trajectory_shape[0])

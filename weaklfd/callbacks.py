@@ -13,10 +13,10 @@ class LabelGaussianCallback(L.Callback):
 
     The fit uses ``samples`` draws of q(c | x, i) for each clean (un-augmented) training
     demonstration labelled l in group j, each weighted by the label head's p(y_j = l | c_j) for a
-    model trained with labels (gamma > 0) and uniformly otherwise (its heads are untrained). The
+    model trained with weak labels and uniformly otherwise (it has no heads). The
     mean of each demonstration's draws and its weak labels are kept too, for the ``mixture``
     sampler (:mod:`weaklfd.label_mixtures`). The result is module state (buffers), so it is in
-    every checkpoint.
+    every checkpoint and export.
 
     Args:
         samples: posterior draws per demonstration.
@@ -30,22 +30,23 @@ class LabelGaussianCallback(L.Callback):
 
     @torch.no_grad()
     def fit(self, module, demos):
-        """Fit from a DemoDataset's clean demonstrations and store the Gaussians in ``module``."""
-        was_training = module.training
-        module.eval()
+        """Fit from a DemoDataset's clean demonstrations and store the Gaussians in ``module.net``."""
+        net, weak = module.net, module.weak_labels
+        was_training = net.training
+        net.eval()
         generator = torch.Generator().manual_seed(self.seed)
         latents, weights, codes = [], [], []
         for start in range(0, len(demos.demo_ids), self.batch_size):
             image = demos.images[start : start + self.batch_size].to(module.device).float() / 255.0
             traj = demos.trajectories[start : start + self.batch_size].to(module.device).float()
             labels = demos.labels[start : start + self.batch_size].to(module.device)
-            _, mean, logvar = module.encode(image, traj)
-            c = module.regularizer.posterior(mean, logvar, self.samples, module.global_step, generator)  # (B, S, Z)
+            _, mean, logvar = net.encode(image, traj)
+            c = net.regularizer.posterior(mean, logvar, self.samples, module.global_step, generator)  # (B, S, Z)
             latents.append(c)
             codes.append(c.mean(1))  # the mixture sampler's code of each demonstration, in the samples' space
-            if module.hparams.gamma > 0:
+            if weak is not None:
                 b, s = c.shape[:2]
-                logits = module.heads(c.reshape(b * s, -1))  # G x (B*S, L_j)
+                logits = weak.heads(c.reshape(b * s, -1))  # G x (B*S, L_j)
                 rows = torch.arange(b, device=c.device)[:, None]  # (B, 1) against (B, S) samples
                 probs = [  # G x (B, S): p(y_j = the demo's own label | c_j); unlabelled groups ignored later
                     lg.softmax(-1).reshape(b, s, -1)[rows, :, labels[:, j].clamp(min=0)[:, None]][:, 0]
@@ -56,13 +57,13 @@ class LabelGaussianCallback(L.Callback):
             torch.cat(latents),
             demos.labels.to(module.device),
             torch.cat(weights) if weights else None,
-            module.hparams.group_sizes,
-            module.hparams.group_axes,
+            net.config.group_sizes,
+            net.config.group_axes,
             ridge=self.ridge,
         )
-        module.set_label_gaussians(fitted)
-        module.set_demo_codes(torch.cat(codes), demos.labels)
-        module.train(was_training)
+        net.set_label_gaussians(fitted)
+        net.set_demo_codes(torch.cat(codes), demos.labels)
+        net.train(was_training)
         return fitted
 
     def on_train_epoch_end(self, trainer: L.Trainer, module) -> None:
@@ -108,7 +109,7 @@ class GenerationAccuracyCallback(L.Callback):
         from weaklfd.metrics.segmentation import object_centroids
 
         if self._labeler is None:
-            self._labeler = make_labeler(module)
+            self._labeler = make_labeler(module.net)
         labeler, schema = self._labeler, module.schema
         hits = {label: [] for label in schema.labels}
         for k, image in enumerate(images):
@@ -116,13 +117,13 @@ class GenerationAccuracyCallback(L.Callback):
             landmarks = torch.from_numpy(object_centroids(raw, schema.objects))[None].expand(self.num, -1, -1)
             for j, group in enumerate(schema.groups):
                 for l, label in enumerate(group.labels):
-                    gen = module.generate(image.float() / 255.0, {j: l}, self.num, seed=self.seed + 1000 * k + 10 * j + l)
+                    gen = module.net.generate(image.float() / 255.0, {j: l}, self.num, seed=self.seed + 1000 * k + 10 * j + l)
                     pred = labeler(gen["positions"].double(), gen["efforts"], landmarks)
                     hits[label].append(float((pred[:, j] == l).float().mean()))
         return {label: sum(v) / len(v) for label, v in hits.items()}
 
     def on_train_epoch_end(self, trainer: L.Trainer, module) -> None:
-        if not self._due(trainer) or not module.has_label_gaussians:
+        if not self._due(trainer) or not module.net.has_label_gaussians:
             return
         val = getattr(trainer.datamodule, "val_set", None) if trainer.datamodule is not None else None
         if val is None or len(val.demo_ids) == 0:

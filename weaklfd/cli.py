@@ -17,12 +17,11 @@ import os
 import sys
 from collections.abc import Sequence
 
-from weaklfd.commands import bench, card, data, demo, evaluate, export, generate, publish, reproduce
+from weaklfd.commands import LIGHTNING_VERBS, bench, card, data, demo, evaluate, export, generate, publish, reproduce
 from weaklfd.errors import WeakLFDError
 
 PROG = "weaklfd"
 USAGE_ERROR = 2
-LIGHTNING_VERBS = ("fit", "validate", "test", "predict")
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -121,3 +120,8 @@ def entry() -> None:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def lightning_main() -> None:
+    """Console script ``lightning``: the same CLI under the name the Lightning docs use."""
+    entry()

@@ -377,8 +377,16 @@ def changed_draws(settings: dict) -> dict:
     return {name: settings[name] for name, paper in PAPER_DRAWS.items() if settings.get(name, paper) != paper}
 
 
+def draws_note(summary: dict, sampler: bool = False) -> str:
+    """How the charted trajectories were drawn, for a title: the composition sampler (``sampler``)
+    and the latent spread and emphasis where they are not the paper's 1; empty when there is nothing to say."""
+    parts = [f"{summary['sampler']} sampler"] if sampler and summary.get("sampler") else []
+    parts += [f"{name} {value:g}" for name, value in changed_draws(summary).items()]
+    return "".join(f", {p}" for p in parts)
+
+
 SAMPLERS = ("paper", "conditional", "product", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
-DEFAULT_SAMPLER = "product"  # measured best (issue 8): results/conditioning; "paper" is Algorithm 2
+DEFAULT_SAMPLER = "product"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
 
 
 class SamplerError(WeakLFDError, ValueError):

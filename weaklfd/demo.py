@@ -47,7 +47,7 @@ class DemoSession:
     def from_folder(cls, model: str | Path, data: str | Path | None = None, out_dir: str | Path | None = None) -> "DemoSession":
         """Load a model (export folder or Hub repo id) and collect its example scenes: the export's
         ``examples/*.png`` and, if ``data`` is given, the test scenes of that dataset folder."""
-        from weaklfd.generation import read_scene_image
+        from weaklfd.images import read_scene_image
         from weaklfd.pretrained import scene_images
 
         loaded = WeakLabelModel.from_pretrained(model)

@@ -13,3 +13,11 @@ class DatasetError(WeakLFDError, ValueError):
 
 class TrainingDiverged(WeakLFDError, ArithmeticError):
     """A training step's loss, or the weights at an epoch's end, stopped being finite."""
+
+
+class CheckpointError(WeakLFDError, ValueError):
+    """A checkpoint file is missing, unreadable, not a weaklfd model, or of another task."""
+
+
+class ConfigError(WeakLFDError, ValueError):
+    """A model or loss configuration (a recipe's, a checkpoint's or an export's) that weaklfd cannot build."""

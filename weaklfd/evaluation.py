@@ -274,7 +274,8 @@ def posterior_codes(module, demos: Demos, seed: int = 0, batch: int = 64) -> tor
     codes = []
     for start in range(0, len(demos.images), batch):
         _, mean, logvar = module.encode(demos.images[start : start + batch], demos.trajectories[start : start + batch])
-        codes.append(module.regularizer.posterior(mean, logvar, POSTERIOR_SAMPLES, module.global_step, generator).mean(1))
+        # step 0: the GS temperature of a model loaded for evaluation, as before the network was split out
+        codes.append(module.regularizer.posterior(mean, logvar, POSTERIOR_SAMPLES, 0, generator).mean(1))
     return torch.cat(codes)
 
 
@@ -309,19 +310,17 @@ def available_samplers(module) -> tuple[str, ...]:
 
 
 def _model_and_source(path: str | Path, recipe: str | None) -> tuple:
-    """The module to evaluate and metrics.json's ``model`` entry, from a Lightning checkpoint (its
-    bytes read once, then used) or an export folder (``weaklfd export``: the entry names the
-    checkpoint the export was made from, so a card can check that it describes that export)."""
-    from weaklfd.checkpoint import module_from_checkpoint
+    """The network to evaluate and metrics.json's ``model`` entry, from a Lightning checkpoint (its bytes read
+    once, then used) or an export folder (``weaklfd export``: the entry names the checkpoint the export was made
+    from, so a card can check that it describes that export)."""
+    from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
 
     if Path(path).is_dir():
-        from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
-
         model = WeakLabelModel.from_pretrained(path)
         source = model.info.get("source") or {}
         epoch = source.get("epoch")
-        return model.module.eval(), {
-            "variant": model.info.get("variant") or variant_name(dict(model.module.hparams)),
+        return model.net, {
+            "variant": model.variant,
             "recipe": recipe if recipe is not None else source.get("recipe"),
             "epoch": None if epoch is None else int(epoch) + 1,
             "global_step": source.get("global_step"),
@@ -332,7 +331,7 @@ def _model_and_source(path: str | Path, recipe: str | None) -> tuple:
             "weights_sha256": sha256_file(Path(path) / WEIGHTS_FILE),
         }
     raw = read_checkpoint(path)
-    return module_from_checkpoint(raw, where=f"checkpoint {path}"), {
+    return WeakLabelModel.from_checkpoint(raw).net, {
         "variant": variant_name(dict(raw["hyper_parameters"])),
         "recipe": recipe,
         "epoch": int(raw.get("epoch", -1)) + 1,  # epochs completed (Lightning stores the 0-based index)

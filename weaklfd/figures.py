@@ -57,17 +57,9 @@ def _accuracy_error_bars(mean, std) -> list[np.ndarray]:
 
 
 def _names(variants):
-    from weaklfd.reproduce import PAPER_NAMES
+    from weaklfd.provenance import PAPER_NAMES
 
     return [PAPER_NAMES.get(v, v) for v in variants]
-
-
-def draws_note(summary: dict, sampler: bool = False) -> str:
-    """How the charted trajectories were drawn, for a title: the composition sampler (``sampler``)
-    and the latent spread and emphasis where they are not the paper's 1; empty when there is nothing to say."""
-    parts = [f"{summary['sampler']} sampler"] if sampler and summary.get("sampler") else []
-    parts += [f"{name} {value:g}" for name, value in changed_draws(summary).items()]
-    return "".join(f", {p}" for p in parts)
 
 
 def composition_chart(summary: dict, path: str | Path) -> Path:
@@ -135,7 +127,7 @@ def traversal_figure(module, scenes: list, group: int, path: str | Path, steps: 
     magenta), then the shoulder-lift and upper-arm-roll efforts of every value (coloured by value).
 
     Args:
-        module: a trained WeakLabelModule.
+        module: a trained :class:`~weaklfd.model.WeakLabelNet`.
         scenes: ``weaklfd.evaluation.Scene`` objects.
         group: index of the concept group whose axis is swept.
         path: PNG to write.
@@ -145,13 +137,13 @@ def traversal_figure(module, scenes: list, group: int, path: str | Path, steps: 
     """
     arm = arm or PR2Arm()
     schema = module.schema
-    axis = int(module.hparams.group_axes[group])
+    axis = int(module.config.group_axes[group])
     values = np.linspace(*TRAVERSAL_RANGE, steps)
     fig = _new((2.0 * steps + 6.0, 2.3 * len(scenes) + 0.6))
     grid = fig.add_gridspec(len(scenes), steps + 2, width_ratios=[1] * steps + [1.5, 1.5], wspace=0.3, hspace=0.35)
     value_colors = colormaps[VALUE_CMAP](np.linspace(0, 1, steps))
     for row, scene in enumerate(scenes):
-        c = torch.zeros(steps, module.hparams.latent_dim, dtype=module.channel_min.dtype)
+        c = torch.zeros(steps, module.config.latent_dim, dtype=module.channel_min.dtype)
         c[:, axis] = torch.as_tensor(values, dtype=c.dtype)
         i = module.image_encoder(scene.image[None].to(c.dtype)).expand(steps, -1)
         positions, efforts = module.denormalize(module.decode(c, i))
@@ -216,10 +208,10 @@ def label_gaussians_figure(module, path: str | Path, title: str = "") -> Path:
 def model_figures(ckpt: str | Path, data: str | Path, out_dir: str | Path, seed: int = 0, prefix: str = "", title: str = "") -> list[Path]:
     """The traversal of every aligned axis (2 test scenes; pouring's c0 on all 4) and the label
     Gaussians of one checkpoint, into ``out_dir``."""
-    from weaklfd.checkpoint import load_module
     from weaklfd.evaluation import held_out_scenes, load_demos
+    from weaklfd.pretrained import load_model
 
-    module = load_module(ckpt)
+    module = load_model(ckpt).net
     schema = module.schema
     demos = load_demos(data, schema, "test", module.channel_min, module.channel_max)
     scenes = held_out_scenes(demos, schema)
@@ -236,7 +228,7 @@ def model_figures(ckpt: str | Path, data: str | Path, out_dir: str | Path, seed:
 def study_figures(task: str, summary: dict, runs_by_variant: dict, data: str | Path, out_dir: str | Path) -> list[Path]:
     """The study's charts, and each variant's traversals and label Gaussians (its first seed that has a
     checkpoint: a recorded run of a fresh clone has none)."""
-    from weaklfd.reproduce import PAPER_NAMES
+    from weaklfd.provenance import PAPER_NAMES
 
     out_dir = Path(out_dir)
     paths = [composition_chart(summary, out_dir / "composition.png"), single_label_chart(summary, out_dir / "single_labels.png")]

@@ -197,58 +197,71 @@ def _disentanglement_table(metrics: dict) -> str:
 
 
 def _axes_table(model: WeakLabelModel) -> str:
-    separation = model.module.label_gaussians.separation().tolist() if model.module.has_label_gaussians else [None] * len(model.schema.groups)
+    separation = model.net.label_gaussians.separation().tolist() if model.net.has_label_gaussians else [None] * len(model.schema.groups)
     rows = [[f"c{g.axis}", g.name, ", ".join(g.labels), g.modality, _fmt(d, 2)] for g, d in zip(model.schema.groups, separation)]
-    free = model.module.hparams.latent_dim - len(model.schema.groups)
+    free = model.net.config.latent_dim - len(model.schema.groups)
     return _table(["axis", "concept group", "labels", "shows in", "d'"], rows) + (
         f"\n\nThe other {free} axes of c are not tied to any label." if free > 0 else ""
     )
 
 
-# the loss terms beyond the paper's three, as the card names them (module.py documents each)
-EXTRA_TERMS = {
-    "scene_weight": "scene-position loss on i",
-    "position_adversary": "position adversary on c",
-    "keypoint_weight": "keypoint attention loss",
-    "independence_weight": "concept-axis dependence (HSIC)",
-    "peak_weight": "channel peak error",
-    "timing_weight": "peak-timing error",
-    "transport_weight": "dab transported to another scene",
-    "press_transport_weight": "press transported to another scene",
-    "swap_weight": "axis-swap consistency",
-    "scene_shuffle_weight": "effort decode in a shuffled scene",
-    "label_entropy_weight": "head entropy on unlabelled groups",
+# how the card names each loss term (weaklfd.losses documents each)
+TERM_TEXT = {
+    "Reconstruction": "MSE", "LatentRegularization": "regulariser", "WeakLabels": "weak-label cross-entropy",
+    "SceneLandmarks": "scene-position loss on i", "PositionAdversary": "position adversary on c", "Extremes": "channel peak error",
+    "Timing": "peak-timing error", "Independence": "concept-axis dependence (HSIC)", "Transport": "dab transported to another scene",
+    "PressTransport": "press transported to another scene",
 }
 
 
-def _loss_text(hp: dict) -> str:
-    terms = [f"{hp['alpha']} x MSE", f"{hp['beta']} x regulariser", f"{hp['gamma']} x weak-label cross-entropy"]
-    terms += [f"{hp[k]} x {name}" for k, name in EXTRA_TERMS.items() if hp.get(k)]
-    norm = "; the image code is standardised over the batch (`image_code_norm`)" if hp.get("image_code_norm") else ""
+def recipe_losses(model_dir: Path) -> list[dict] | None:
+    """The loss terms of the export's recipe (``recipe.yaml``; a flat recipe of before the split is mapped), or None."""
+    import yaml
+
+    from weaklfd.model.upgrade import is_flat, upgrade_hparams
+
+    path = model_dir / RECIPE_FILE
+    try:
+        model = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}).get("model") or {}
+        if isinstance(model, dict) and is_flat(model):
+            model = upgrade_hparams(model, str(path))
+        losses = model.get("losses") if isinstance(model, dict) else None
+    except (OSError, yaml.YAMLError, WeakLFDError, AttributeError):
+        return None
+    return losses if isinstance(losses, list) else None
+
+
+def _loss_text(losses: list[dict] | None, config) -> str:
+    if losses is None:
+        return "The loss is the recipe's (not found beside the export)."
+    names = [(str(t.get("class_path", "")).rpartition(".")[2], (t.get("init_args") or {}).get("weight")) for t in losses if isinstance(t, dict)]
+    terms = [f"{w} x {TERM_TEXT.get(n, n)}" for n, w in names]
+    norm = "; the image code is standardised over the batch (`image_code_norm`)" if config.image_code_norm else ""
     return "Loss: " + " + ".join(terms) + norm + "."
 
 
-def _architecture(config: dict) -> str:
-    hp = config["hyper_parameters"]
-    steps, channels = hp["trajectory_shape"]
+def _architecture(model: WeakLabelModel, model_dir: Path) -> str:
+    config = model.net.config
+    steps, channels = config.trajectory_shape
     return (
         f"An image-conditioned variational autoencoder over PR2 right-arm trajectories ({steps} steps x "
         f"{channels} channels: 7 joint angles and 7 joint efforts, normalised per channel to [-1, 1]). "
-        f"A convolutional image encoder maps the 128x128 RGB scene to a code i (|i| = {hp['image_code_dim']}); "
-        f"a trajectory encoder maps the trajectory to tau (|tau| = {hp['trajectory_code_dim']}); an MLP maps "
-        f"(i, tau) to the posterior over the latent c (|c| = {hp['latent_dim']}); a temporal convolutional "
-        f"decoder maps (c, i) back to the trajectory. One classifier head per concept group reads its own "
-        f"axis c_j. {_loss_text(hp)} After training, one Gaussian over c per label (fitted to the posterior samples of "
+        f"A convolutional image encoder maps the 128x128 RGB scene to a code i (|i| = {config.image_code_dim}); "
+        f"a trajectory encoder maps the trajectory to tau (|tau| = {config.trajectory_code_dim}); an MLP maps "
+        f"(i, tau) to the posterior over the latent c (|c| = {config.latent_dim}); a temporal convolutional "
+        f"decoder maps (c, i) back to the trajectory. In training, one classifier head per concept group reads its own "
+        f"axis c_j. {_loss_text(recipe_losses(model_dir), config)} After training, one Gaussian over c per label (fitted to the posterior samples of "
         f"that label's demonstrations) is stored with the weights; generation draws c from them."
     )
 
 
-def _variant_text(config: dict) -> str:
+def _variant_text(config: dict, model: WeakLabelModel, model_dir: Path) -> str:
     variant = str(config.get("variant", ""))
     family = variant.removesuffix("_weak")
-    text = VARIANT_TEXT.get(family, f"regulariser {config['hyper_parameters'].get('regularizer', {}).get('class_path')}.")
+    text = VARIANT_TEXT.get(family, f"regulariser {model.net.config.regularizer['class_path']}.")
+    gamma = next(((t.get("init_args") or {}).get("weight") for t in recipe_losses(model_dir) or [] if str(t.get("class_path")).endswith("WeakLabels")), None)
     if variant.endswith("_weak"):
-        text = text.replace("trained without labels (gamma = 0)", f"trained with the weak labels (gamma = {config['hyper_parameters']['gamma']})")
+        text = text.replace("trained without labels (gamma = 0)", "trained with the weak labels" + (f" (gamma = {gamma})" if gamma is not None else ""))
     return text
 
 
@@ -360,7 +373,7 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
     )
     values = dict(
         model_name=name, task=task, variant=variant, paper_url=PAPER_URL, openreview_url=OPENREVIEW_URL,
-        architecture=_architecture(config), variant_text=_variant_text(config), axes_table=_axes_table(model),
+        architecture=_architecture(model, model_dir), variant_text=_variant_text(config, model, model_dir), axes_table=_axes_table(model),
         data_text=_data_text(config, dataset_id), recipe_text=_recipe_text(model_dir, config),
         evaluation_intro=(
             f"Generated trajectories judged by the heuristics on the held-out test scenes of the simulated "

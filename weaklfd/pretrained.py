@@ -2,11 +2,12 @@
 
 An export folder (``weaklfd export``, :meth:`WeakLabelModel.save_pretrained`) holds:
 
-- ``model.safetensors``: every weight and buffer of the model, including the label Gaussians
-  (``gauss_*``) and the data's channel ranges (``channel_min``/``channel_max``); no optimiser state;
-- ``config.json``: the architecture (the module's hyper-parameters), the variant, the label schema
-  and the latent axis of every group, the task, where the data came from (dataset card hash and
-  provenance) and where the weights came from (checkpoint sha256, epoch);
+- ``model.safetensors``: every weight and buffer of the network (:class:`~weaklfd.model.WeakLabelNet`),
+  including the label Gaussians (``gauss_*``) and the data's channel ranges (``channel_min``/``channel_max``);
+  nothing of training (no optimiser, no loss heads, no adversaries);
+- ``config.json``: the network's configuration (``model``, a :class:`~weaklfd.model.ModelConfig`), the
+  variant, the label schema and the latent axis of every group, the task, where the data came from (dataset
+  card hash and provenance) and where the weights came from (checkpoint sha256, epoch); no loss weights;
 - ``recipe.yaml``: the resolved training recipe, when the checkpoint's run folder has one;
 - ``examples/*.png``: the held-out test scenes of the task, when a dataset folder was given.
 
@@ -36,8 +37,11 @@ import numpy as np
 import torch
 from huggingface_hub import ModelHubMixin, hf_hub_download
 
-from weaklfd.errors import WeakLFDError
-from weaklfd.provenance import package_version, sha256_file, variant_name
+from weaklfd.errors import ConfigError, WeakLFDError
+from weaklfd.images import to_image_tensor
+from weaklfd.model import ModelConfig, WeakLabelNet
+from weaklfd.model.upgrade import is_flat, network_state, upgrade_hparams
+from weaklfd.provenance import FAMILIES, package_version, sha256_file, variant_name
 from weaklfd.schema import IMAGE_SIZE, TaskSchema
 from weaklfd.spec import parse_spec, spec_to_indices
 from weaklfd.trajectories import GeneratedTrajectories
@@ -47,7 +51,7 @@ WEIGHTS_FILE = "model.safetensors"
 RECIPE_FILE = "recipe.yaml"
 EXAMPLES_DIR = "examples"
 FORMAT = "weaklfd-export"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 1: flat hyper-parameters and the training heads (read, upgraded: weaklfd.model.upgrade)
 DTYPES = {"float32": torch.float32, "float16": torch.float16}
 # kept float32 in a float16 export of a model with `image_code_norm`: its image code is divided by the code's std over
 # the training scenes (0.03 for the README's VAE-weak), which multiplies the encoder's float16 rounding some thirty
@@ -56,8 +60,6 @@ DTYPES = {"float32": torch.float32, "float16": torch.float16}
 NORMED_FLOAT32_MODULES = ("image_encoder",)
 PAPER_URL = "https://arxiv.org/abs/2006.09107"
 OPENREVIEW_URL = "https://openreview.net/forum?id=Ldau9eHU-qO"
-# regularisers an export may name: its class_path is imported, so only weaklfd's own are accepted
-REGULARIZER_PREFIX = "weaklfd.nn."
 _HUB_ID = re.compile(r"^[A-Za-z0-9][\w.-]*/[\w.-]+$")
 
 
@@ -79,28 +81,32 @@ def _version() -> str:
     return package_version("weaklfd", "unknown")
 
 
-def _module_hparams(hparams: dict) -> dict:
-    """The WeakLabelModule constructor arguments among a checkpoint's hyper-parameters, as JSON."""
-    import inspect
-
-    from weaklfd.module import WeakLabelModule
-
-    names = set(inspect.signature(WeakLabelModule.__init__).parameters) - {"self"}
-    out = {k: v for k, v in hparams.items() if k in names}  # drops LightningCLI's _instantiator
-    return json.loads(json.dumps(out, default=list))  # tuples -> lists
-
-
-def _build_module(hparams: dict):
-    """A WeakLabelModule from JSON hyper-parameters, refusing any regulariser that is not weaklfd's."""
-    from weaklfd.module import WeakLabelModule
-
-    regularizer = hparams.get("regularizer") or {}
-    if not str(regularizer.get("class_path", "")).startswith(REGULARIZER_PREFIX):
-        raise PretrainedError(f"the config names regularizer {regularizer.get('class_path')!r}, not one of {REGULARIZER_PREFIX}*")
+def model_config(hparams: dict, where: str = "the file") -> ModelConfig:
+    """The network's configuration from a checkpoint's hyper-parameters (or a version-1 export's, both flat
+    before the split), checked before anything is built; one PretrainedError line otherwise."""
     try:
-        return WeakLabelModule(**hparams)
-    except (TypeError, ValueError, KeyError) as err:
-        raise PretrainedError(f"the config does not describe a weaklfd model: {' '.join(str(err).split())[:200]}") from None
+        if not isinstance(hparams, dict):
+            raise ConfigError(f"its hyper-parameters are a {type(hparams).__name__}, not a mapping")
+        if is_flat(hparams):
+            hparams = upgrade_hparams(hparams, where)
+        data = {k: hparams[k] for k in ("task", "group_sizes", "group_axes", "trajectory_shape") if k in hparams}
+        return ModelConfig.build(hparams.get("network"), **data)
+    except (ConfigError, TypeError, ValueError) as err:
+        raise PretrainedError(f"{where} does not describe a weaklfd model: {_one_line(err)}") from None
+
+
+def _network(config: ModelConfig, state: dict, where: str) -> WeakLabelNet:
+    """The network of ``config`` with ``state`` loaded strictly (floats copied into float32)."""
+    net = WeakLabelNet(config)
+    try:
+        net.load_state_dict(state, strict=True)
+    except RuntimeError as err:
+        raise PretrainedError(f"the weights of {where} do not fit its config: {_one_line(err)}") from None
+    return net.eval()
+
+
+def _one_line(err: BaseException, limit: int = 200) -> str:
+    return " ".join(str(err).split())[:limit] or type(err).__name__
 
 
 def schema_record(schema: TaskSchema) -> dict:
@@ -125,29 +131,6 @@ def _data_record(datamodule_hparams: dict | None) -> dict:
     return record
 
 
-def _to_image_tensor(image) -> tuple[torch.Tensor, np.ndarray]:
-    """A scene as (3, 128, 128) float in [0, 1] and as (128, 128, 3) uint8 RGB.
-
-    Accepts an image file path, a PIL image, an (H, W, 3) uint8 array or a (3, H, W) float tensor.
-    """
-    from weaklfd.generation import ImageError, read_scene_image
-
-    if isinstance(image, (str, Path)):
-        rgb = read_scene_image(image)
-    elif isinstance(image, torch.Tensor):
-        if image.ndim != 3 or image.shape[0] != 3:
-            raise ImageError(f"a scene tensor must be (3, H, W) in [0, 1], got {tuple(image.shape)}")
-        rgb = (image.detach().cpu().clamp(0, 1) * 255).round().to(torch.uint8).permute(1, 2, 0).numpy()
-    else:
-        rgb = np.asarray(image.convert("RGB") if hasattr(image, "convert") else image)
-        if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
-            raise ImageError(f"a scene must be (H, W, 3) uint8 RGB, got shape {rgb.shape} and dtype {rgb.dtype}")
-    if rgb.shape[:2] != (IMAGE_SIZE, IMAGE_SIZE):
-        raise ImageError(f"the scene is {rgb.shape[1]}x{rgb.shape[0]}, expected {IMAGE_SIZE}x{IMAGE_SIZE}")
-    rgb = np.ascontiguousarray(rgb)
-    return torch.from_numpy(rgb.copy()).permute(2, 0, 1).float() / 255.0, rgb
-
-
 def _default_mode(path: Path) -> None:
     """Give a file or folder the mode a plain open or mkdir would have (0666 / 0777 less the umask)."""
     umask = os.umask(0)
@@ -164,23 +147,23 @@ class WeakLabelModel(
     paper_url=PAPER_URL,
     model_card_template=_SAVED_CARD,
 ):
-    """A trained weak-label model for inference: load, generate, save, publish.
+    """A trained weak-label model: load (:func:`load_model`), generate, save, publish. The CLI, the Python API,
+    the demo and the evaluation all use this class.
 
     Args:
-        module: the trained :class:`~weaklfd.module.WeakLabelModule` (kept in eval mode).
-        info: the export's metadata (``config.json`` less the hyper-parameters); built from the
-            module if None.
+        net: the trained :class:`~weaklfd.model.WeakLabelNet` (kept in eval mode).
+        info: the export's metadata (``config.json`` less the network's config): variant, provenance.
     """
 
-    def __init__(self, module, info: dict | None = None):
+    def __init__(self, net: WeakLabelNet, info: dict | None = None):
         super().__init__()
-        self.module = module.eval()
+        self.net = net.eval()
         self.info = dict(info) if info is not None else {}
 
     # ------------------------------------------------------------------------- properties
     @property
     def schema(self) -> TaskSchema:
-        return self.module.schema
+        return self.net.schema
 
     @property
     def task(self) -> str:
@@ -188,7 +171,7 @@ class WeakLabelModel(
 
     @property
     def variant(self) -> str:
-        return self.info.get("variant") or variant_name(dict(self.module.hparams))
+        return self.info.get("variant") or FAMILIES.get(self.net.config.family, self.net.config.family.lower())
 
     def __repr__(self) -> str:
         axes = ", ".join(f"c{g.axis}={g.name}" for g in self.schema.groups)
@@ -227,8 +210,8 @@ class WeakLabelModel(
             raise WeakLFDError(f"num must be at least 1, got {num}")
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)
         indices = spec_to_indices(words, self.schema)
-        tensor, rgb = _to_image_tensor(image)
-        out = self.module.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread, emphasis=emphasis)
+        tensor, rgb = to_image_tensor(image)
+        out = self.net.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread, emphasis=emphasis)
         return GeneratedTrajectories(
             task=self.task,
             spec=spec if isinstance(spec, str) else ", ".join(words.values()),
@@ -238,16 +221,18 @@ class WeakLabelModel(
             efforts=out["efforts"].numpy(),
             normalized=out["normalized"].numpy(),
             latents=out["c"].numpy(),
-            effort_min=self.module.channel_min[7:].numpy().copy(),
-            effort_max=self.module.channel_max[7:].numpy().copy(),
+            effort_min=self.net.channel_min[7:].numpy().copy(),
+            effort_max=self.net.channel_max[7:].numpy().copy(),
             seed=int(seed),
             rate_hz=float(rate_hz),
+            sampler=sampler,
+            spread=spread,
+            emphasis=emphasis,
         )
 
     # ------------------------------------------------------------------------- saving
     def config(self, dtype: str = "float32") -> dict:
         """What ``config.json`` holds."""
-        hparams = _module_hparams(dict(self.module.hparams))
         return {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -256,16 +241,16 @@ class WeakLabelModel(
             "variant": self.variant,
             "dtype": dtype,
             **({"float32_modules": list(self.float32_modules())} if dtype != "float32" else {}),
-            "hyper_parameters": hparams,
+            "model": self.net.config.to_dict(),
             "labels": schema_record(self.schema),
             "group_axes": {g.name: g.axis for g in self.schema.groups},
-            "has_label_gaussians": self.module.has_label_gaussians,
-            **{k: v for k, v in self.info.items() if k not in {"format", "format_version", "task", "variant", "dtype", "hyper_parameters", "labels", "group_axes", "has_label_gaussians", "weaklfd_version", "float32_modules"}},
+            "has_label_gaussians": self.net.has_label_gaussians,
+            **{k: v for k, v in self.info.items() if k not in {"format", "format_version", "task", "variant", "dtype", "model", "hyper_parameters", "labels", "group_axes", "has_label_gaussians", "weaklfd_version", "float32_modules"}},
         }
 
     def float32_modules(self) -> tuple[str, ...]:
         """The top-level modules a float16 export keeps float32 (the image encoder under ``image_code_norm``)."""
-        return NORMED_FLOAT32_MODULES if self.module.hparams.get("image_code_norm", False) else ()
+        return NORMED_FLOAT32_MODULES if self.net.config.image_code_norm else ()
 
     def state_tensors(self, dtype: str = "float32") -> dict[str, torch.Tensor]:
         """The state dict as safetensors wants it: contiguous CPU tensors, floats cast to ``dtype``
@@ -274,7 +259,7 @@ class WeakLabelModel(
             raise PretrainedError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
         keep = self.float32_modules()
         out = {}
-        for name, value in self.module.state_dict().items():
+        for name, value in self.net.state_dict().items():
             value = value.detach().cpu()
             if value.is_floating_point() and name.split(".", 1)[0] not in keep:
                 value = value.to(DTYPES[dtype])
@@ -373,13 +358,14 @@ class WeakLabelModel(
             state = load_file(str(weights), device="cpu")
         except (SafetensorError, OSError, ValueError) as err:
             raise PretrainedError(f"{weights} is not a readable safetensors file ({' '.join(str(err).split())[:120]})") from None
-        module = _build_module(dict(config.get("hyper_parameters") or {}))
-        try:
-            module.load_state_dict(state, strict=True)  # copies into float32 parameters, also from float16
-        except RuntimeError as err:
-            raise PretrainedError(f"{WEIGHTS_FILE} of {source} does not fit its config: {' '.join(str(err).split())[:200]}") from None
-        info = {k: v for k, v in config.items() if k != "hyper_parameters"}
-        return cls(module, info)
+        version = config.get("format_version")
+        if version == 1:  # flat hyper-parameters and the training heads, from before the network was split out
+            net = _network(model_config(config.get("hyper_parameters"), source or "the export"), network_state(state), source or "the export")
+        else:
+            net = _network(model_config({**(config.get("model") or {}), "network": _architecture(config.get("model"))},
+                                        source or "the export"), state, source or "the export")
+        info = {k: v for k, v in config.items() if k not in ("hyper_parameters", "model")}
+        return cls(net, info)
 
     @classmethod
     def from_checkpoint(cls, ckpt: str | Path | dict, info: dict | None = None, task: str | None = None) -> "WeakLabelModel":
@@ -394,15 +380,34 @@ class WeakLabelModel(
             info: metadata for ``config.json`` (see :func:`export_info`).
             task: when given, the task the checkpoint must have been trained on.
         """
-        from weaklfd.checkpoint import CheckpointError, read_checkpoint
+        from weaklfd.checkpoint import read_checkpoint
 
         raw = ckpt if isinstance(ckpt, dict) else read_checkpoint(ckpt, task)
-        module = _build_module(_module_hparams(raw["hyper_parameters"]))
-        try:
-            module.load_state_dict(raw["state_dict"], strict=True)
-        except RuntimeError as err:
-            raise CheckpointError(f"checkpoint {ckpt if not isinstance(ckpt, dict) else ''} does not fit the model: {' '.join(str(err).split())[:200]}") from None
-        return cls(module, info)
+        where = f"checkpoint {ckpt}" if not isinstance(ckpt, dict) else "the checkpoint"
+        hparams, state = raw["hyper_parameters"], raw["state_dict"]
+        if is_flat(hparams):
+            state = network_state(state)
+        else:
+            state = {k[4:]: v for k, v in state.items() if k.startswith("net.")}
+        net = _network(model_config(hparams, where), state, where)
+        return cls(net, {"variant": variant_name(hparams), **(info or {})})
+
+
+def _architecture(model: dict | None) -> dict:
+    """The architecture part of a version-2 config's ``model`` (the rest are the data's sizes)."""
+    return {k: v for k, v in (model or {}).items() if k not in ("task", "group_sizes", "group_axes", "trajectory_shape")}
+
+
+def load_model(source: str | Path, task: str | None = None) -> WeakLabelModel:
+    """The one way to a model: a Lightning checkpoint (.ckpt, read once, tensors only), an export folder or a
+    Hub repo id; ``task``, when given, is the task it must have been trained on."""
+    if os.path.isfile(str(source)) or str(source).endswith(".ckpt"):
+        model = WeakLabelModel.from_checkpoint(source, task=task)
+    else:
+        model = WeakLabelModel.from_pretrained(source)
+    if task is not None and model.task != task:
+        raise PretrainedError(f"model {source} is a {model.task} model, not {task}")
+    return model
 
 
 # ------------------------------------------------------------------------------------- export
@@ -532,7 +537,7 @@ def export_checkpoint(
     raw = read_checkpoint(ckpt)  # the one read of the checkpoint's tensors that the export is made of
     info, recipe = export_info(ckpt, raw)
     model = WeakLabelModel.from_checkpoint(raw, info)
-    if not model.module.has_label_gaussians:
+    if not model.net.has_label_gaussians:
         raise PretrainedError(f"{ckpt} has no label Gaussians (train at least one epoch): it could not generate from labels")
     scenes = scene_images(data, model.task) if data is not None else []
     out_dir.parent.mkdir(parents=True, exist_ok=True)

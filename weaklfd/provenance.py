@@ -10,6 +10,8 @@ import hashlib
 from importlib import metadata
 from pathlib import Path
 
+VARIANTS: tuple[str, ...] = ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")
+PAPER_NAMES = {"vae": "VAE", "vae_weak": "VAE-weak", "aae": "AAE", "aae_weak": "AAE-weak", "gs": "GS", "gs_weak": "GS-weak"}
 FAMILIES = {"GaussianKL": "vae", "AdversarialUniform": "aae", "GumbelSoftmaxGroups": "gs"}  # regulariser -> variant
 
 
@@ -23,18 +25,26 @@ def sha256_file(path: str | Path) -> str:
 
 
 def variant_name(hparams: dict) -> str:
-    """``vae``, ``aae`` or ``gs`` from the regulariser (another class: its name, lower-cased),
-    ``_weak`` when trained with labels (gamma > 0).
+    """``vae``, ``aae`` or ``gs`` from the regulariser, ``_weak`` when trained with weak labels, from a module's
+    hyper-parameters (``network`` and ``losses``; or the flat ones of a file written before they were split).
 
     Example:
-        >>> variant_name({"regularizer": {"class_path": "weaklfd.nn.GaussianKL"}, "gamma": 300.0})
+        >>> variant_name({"network": {"regularizer": {"class_path": "weaklfd.nn.GaussianKL"}},
+        ...               "losses": [{"class_path": "weaklfd.losses.WeakLabels", "init_args": {"weight": 300.0}}]})
         'vae_weak'
-        >>> variant_name({"regularizer": {"class_path": "mine.MyPrior"}, "gamma": 0})
-        'myprior'
+        >>> variant_name({"regularizer": {"class_path": "weaklfd.nn.AdversarialUniform"}, "gamma": 0})
+        'aae'
     """
-    name = str((hparams.get("regularizer") or {}).get("class_path", "")).rpartition(".")[2]
-    family = FAMILIES.get(name, name.lower() or "unknown")
-    return family + ("_weak" if float(hparams.get("gamma", 0.0)) > 0 else "")
+    if "network" in hparams or "losses" in hparams:
+        regularizer = (hparams.get("network") or {}).get("regularizer") or {"class_path": "GaussianKL"}
+        losses = hparams.get("losses")
+        losses = [{"class_path": "WeakLabels", "init_args": {"weight": 10.0}}] if losses is None else losses
+        weak = any(str(t.get("class_path", "")).endswith("WeakLabels") and float((t.get("init_args") or {}).get("weight", 1.0)) > 0
+                   for t in losses if isinstance(t, dict))
+    else:
+        regularizer, weak = hparams.get("regularizer") or {}, float(hparams.get("gamma", 0.0)) > 0
+    name = str(regularizer.get("class_path", "") if isinstance(regularizer, dict) else regularizer).rpartition(".")[2]
+    return FAMILIES.get(name, name.lower() or "unknown") + ("_weak" if weak else "")
 
 
 def data_fingerprint(data: str | Path, task: str) -> dict:
@@ -68,7 +78,7 @@ def environment() -> dict:
     """The library versions and CPU kernel level a result was computed with. The same seed and data
     give the same digits only where these match: a fresh machine and venv gave another epoch-0 loss
     (1321.02 against 1301.29) for the same recipe, seed and data bytes, and another fresh venv built
-    other training-split bytes from the same simulator seed (results/conditioning/README.md, section 15)."""
+    other training-split bytes from the same simulator seed (docs/data.md)."""
     import platform
 
     import lightning

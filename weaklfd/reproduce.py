@@ -35,10 +35,8 @@ from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import changed_draws
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
-from weaklfd.provenance import sha256_file
+from weaklfd.provenance import PAPER_NAMES, VARIANTS, sha256_file
 
-VARIANTS: tuple[str, ...] = ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")
-PAPER_NAMES = {"vae": "VAE", "vae_weak": "VAE-weak", "aae": "AAE", "aae_weak": "AAE-weak", "gs": "GS", "gs_weak": "GS-weak"}
 RECIPE_FOLDERS = {"dabbing": ".", "pouring": "pouring"}  # recipes/<folder>/<variant>.yaml
 
 

@@ -119,7 +119,7 @@ def _label_table(task: str, variants: dict, paper: dict | None, labels: list[str
 
 
 def PAPER_NAME(variant: str) -> str:  # noqa: N802 - reads as the paper's name of a variant
-    from weaklfd.reproduce import PAPER_NAMES
+    from weaklfd.provenance import PAPER_NAMES
 
     return PAPER_NAMES.get(variant, variant)
 
@@ -298,7 +298,7 @@ def write_study(
     recipes_dir: str | Path | None = None,
 ) -> dict:
     """Pool the finished runs' metrics, write ``out/metrics.json``, ``out/tables.md`` and ``out/figures``."""
-    from weaklfd.reproduce import VARIANTS
+    from weaklfd.provenance import VARIANTS
 
     out = Path(out)
     per_variant: dict[str, list[dict]] = {}

@@ -57,6 +57,9 @@ class GeneratedTrajectories:
         effort_max: (7,) the training data's effort maximum per joint (N m).
         seed: seed of the latent draws.
         rate_hz: control rate that maps steps to time from start.
+        sampler: how a composition was sampled (:data:`weaklfd.conditioning.SAMPLERS`).
+        spread: the latent draws' spread (1: the paper's).
+        emphasis: the specified labels' emphasis (1: the paper's).
     """
 
     task: str
@@ -71,6 +74,9 @@ class GeneratedTrajectories:
     effort_max: np.ndarray
     seed: int = 0
     rate_hz: float = 10.0
+    sampler: str | None = None
+    spread: float = 1.0
+    emphasis: float = 1.0
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -133,12 +139,17 @@ class GeneratedTrajectories:
         """The JSON record: what ``weaklfd generate`` writes, plus each trajectory's verdict."""
         time_s = self.time_from_start
         verdicts = self.verdicts()
+        judged = [[v["ok"] for v in row.values() if v["ok"] is not None] for row in verdicts]
         return {
             "task": self.task,
             "spec": self.spec,
             "labels": self.labels,
             "seed": self.seed,
+            "sampler": self.sampler,
+            "spread": self.spread,
+            "emphasis": self.emphasis,
             "rate_hz": self.rate_hz,
+            "heuristics": {"matched": sum(all(oks) for oks in judged if oks), "of": sum(bool(oks) for oks in judged)},
             "joint_names": list(JOINT_NAMES),
             "units": {"positions": "rad", "efforts": "N m", "time_from_start": "s"},
             "trajectories": [
@@ -169,7 +180,10 @@ class GeneratedTrajectories:
         accuracy = self.accuracy()
         verdict = "" if accuracy is None else f"; heuristics agree for {round(accuracy * len(self))}/{len(self)}"
         labels = ", ".join(f"{g}={l}" for g, l in self.labels.items())
-        return f'{self.task}: "{self.spec}" -> {labels} ({len(self)} samples, seed {self.seed}{verdict})'
+        from weaklfd.conditioning import draws_note
+
+        note = draws_note({"spread": self.spread, "emphasis": self.emphasis})
+        return f'{self.task}: "{self.spec}" -> {labels} ({len(self)} samples, seed {self.seed}{note}{verdict})'
 
     def plot(self, path: str | Path | None = None):
         """The scene with the projected tool paths and the joint rows, as a PIL image (shown by a

@@ -6,12 +6,17 @@ seed_everything: 0
 run_name: paper-aae_weak  # runs/paper-aae_weak/version_N
 trainer: ../shared/trainer.yaml  # the Trainer and callbacks every recipe shares
 model:
-  regularizer:
-    class_path: weaklfd.nn.AdversarialUniform
-  latent_dim: 8
-  alpha: 1.0
-  beta: 0.1
-  gamma: 10.0
+  network:
+    latent_dim: 8
+    regularizer:
+      class_path: weaklfd.nn.AdversarialUniform
+  losses:
+    - class_path: weaklfd.losses.Reconstruction  # alpha
+      init_args: {weight: 1.0}
+    - class_path: weaklfd.losses.LatentRegularization  # beta
+      init_args: {weight: 0.1}
+    - class_path: weaklfd.losses.WeakLabels  # gamma
+      init_args: {weight: 10.0}
   lr: 0.001
   betas: [0.9, 0.999]
 data:

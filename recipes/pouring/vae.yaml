@@ -1,23 +1,26 @@
 # pouring: VAE, Gaussian prior, no weak labels: the project's default settings.
-# The paper's exact settings are recipes/paper/pouring/vae.yaml; what differs here and why: README, "What the paper leaves
-# unsaid, and what we chose" (measured in results/conditioning/).
+# The paper's exact settings are recipes/paper/pouring/vae.yaml; what differs here and why: docs/decisions.md.
 #   weaklfd fit --config recipes/pouring/vae.yaml
 seed_everything: 0
 run_name: pouring-vae  # runs/pouring-vae/version_N
 trainer: ../shared/trainer.yaml  # the Trainer and callbacks every recipe shares
 model:
-  regularizer:
-    class_path: weaklfd.nn.GaussianKL
-  latent_dim: 8
-  alpha: 1.0
-  beta: 1.0  # paper 0.1: with the MSE summed over 240 x 14 values, 0.1 made every nat on c nearly free
-  beta_unaligned: 3.0  # the axes tied to no group: a tighter bottleneck, so nothing is duplicated there
-  gamma: 0.0  # paper 10 (weak variants): too weak against the summed MSE to put each concept on its axis
-  image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
-  scene_weight: 100.0  # auxiliary: i predicts the segmented object positions (paper: none; i was constant)
-  position_adversary: 300.0  # c must not predict the object positions (paper: none)
-  decoder_width: 64  # paper 20
-  time_features: 6  # Fourier features of time into the decoder (paper: none)
+  network:
+    latent_dim: 8
+    image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
+    decoder_width: 64  # paper 20
+    time_features: 6  # Fourier features of time into the decoder (paper: none)
+    regularizer:
+      class_path: weaklfd.nn.GaussianKL
+  losses:
+    - class_path: weaklfd.losses.Reconstruction  # alpha: the trajectory MSE, summed over 240 x 14 values
+      init_args: {weight: 1.0}
+    - class_path: weaklfd.losses.LatentRegularization  # beta
+      init_args: {unaligned: 3.0, weight: 1.0}
+    - class_path: weaklfd.losses.SceneLandmarks  # paper: none; i predicts the segmented object positions
+      init_args: {weight: 100.0}
+    - class_path: weaklfd.losses.PositionAdversary  # paper: none; c must not predict the object positions
+      init_args: {weight: 300.0}
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -36,8 +36,8 @@ def test_speedups_compares_the_two_layouts_on_the_same_losses(dataset_dir):
     assert opt.param_groups[0]["fused"] is True
     reference_layout(module)
     assert module.configure_optimizers().param_groups[0]["fused"] is False
-    assert module.image_encoder.convs[0].weight.is_contiguous()
-    assert WeakLabelModule().image_encoder.memory_format is torch.channels_last  # the instance's switch only
+    assert module.net.image_encoder.convs[0].weight.is_contiguous()
+    assert WeakLabelModule().net.image_encoder.memory_format is torch.channels_last  # the instance's switch only
 
     r = bench_speedups(str(dataset_dir), steps=3, warmup=1, repeats=1)
     assert set(r["cpu_s"]) == {"reference", "project"} and all(v > 0 for v in r["cpu_s"].values())

@@ -10,7 +10,8 @@ from pathlib import Path
 import torch
 
 from conftest import RECIPES, fit
-from weaklfd.checkpoint import load_module, read_checkpoint
+from weaklfd.checkpoint import read_checkpoint
+from weaklfd.pretrained import load_model
 
 SHORT = ["--trainer.limit_train_batches", "3", "--trainer.limit_val_batches", "1"]
 
@@ -69,15 +70,15 @@ def test_a_checkpoint_swapped_after_its_check_runs_no_code(tmp_path, smoke_ckpt,
         return out
 
     monkeypatch.setattr(torch, "load", load_then_flip)
-    module = load_module(link)
+    net = load_model(link).net
     assert not marker.exists() and loads == [True]  # one load, tensors only
     assert os.readlink(link) == str(evil)  # the swap did happen
     good = read_checkpoint(smoke_ckpt)["state_dict"]
-    assert all(torch.equal(v, good[k]) for k, v in module.state_dict().items())  # the checked bytes were used
+    assert all(torch.equal(v, good[f"net.{k}"]) for k, v in net.state_dict().items())  # the checked bytes were used
     # and the flipped target itself is refused without running its payload
     monkeypatch.setattr(torch, "load", real_load)
     try:
-        load_module(link)
+        load_model(link)
     except ValueError as err:
         assert "corrupt or not a PyTorch checkpoint" in str(err)
     assert not marker.exists()
@@ -126,14 +127,16 @@ def test_a_kill_while_a_checkpoint_is_serialised_keeps_the_old_file(tmp_path, mo
 def test_an_adversarial_fit_resumes_with_its_optimiser_state_on_the_right_parameters(tmp_path, dataset_dir, capsys):
     # two optimisers; the discriminator's once came from a set, whose order changed between processes,
     # so the resumed Adam moments landed on tensors of other shapes and the first step crashed
-    aae = ["--model.regularizer", "weaklfd.nn.AdversarialUniform", "--trainer.logger.init_args.version", "0"]
+    aae = ["--model.network.regularizer", "weaklfd.nn.AdversarialUniform", "--trainer.logger.init_args.version", "0"]
     assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, *aae, "--trainer.max_epochs", "1") == 0
     assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, *aae, "--ckpt_path", "last") == 0
     ckpt = read_checkpoint(tmp_path / "smoke/version_0/checkpoints/last.ckpt")
     assert ckpt["epoch"] == 1
-    module = load_module(tmp_path / "smoke/version_0/checkpoints/last.ckpt")
-    groups = [list(module.parameters()), list(module.regularizer.discriminator.parameters())]
-    groups[0] = [p for p in groups[0] if all(p is not q for q in groups[1])]
+    from weaklfd.module import WeakLabelModule
+
+    module = WeakLabelModule(**{k: v for k, v in ckpt["hyper_parameters"].items() if not k.startswith("_")})
+    module.load_state_dict(ckpt["state_dict"])
+    groups = module.optimised_parameters()
     for params, saved in zip(groups, ckpt["optimizer_states"]):
         assert [tuple(saved["state"][i]["exp_avg"].shape) for i in range(len(params))] == [tuple(p.shape) for p in params]
     # a checkpoint written the old way (moments out of order) is refused in one line, not resumed

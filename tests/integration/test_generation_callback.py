@@ -12,9 +12,12 @@ from weaklfd.callbacks import GenerationAccuracyCallback
 
 def test_accuracy_per_label_of_a_trained_model(smoke_ckpt, dataset_dir):
     from datamodules import WeakLabelDataModule
-    from weaklfd.checkpoint import load_module
+    from weaklfd.module import WeakLabelModule
+    from weaklfd.pretrained import load_model
 
-    module = load_module(smoke_ckpt)
+    net = load_model(smoke_ckpt).net
+    module = WeakLabelModule()
+    module.net = net  # the callback reads the trained network of the module it is given
     dm = WeakLabelDataModule(path=str(dataset_dir), task="dabbing")
     dm.setup("fit")
     acc = GenerationAccuracyCallback(num=4, scenes=2).accuracy(module, dm.val_set.images[:2])

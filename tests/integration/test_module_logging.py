@@ -22,12 +22,17 @@ def test_epoch_means_equal_lightnings(dataset_dir, tmp_path, monkeypatch):
     extra = ["--trainer.limit_train_batches", "5"]
     assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path / "new", *extra) == 0
 
-    def lightning_log(self, logs, batch_size):  # the per-step logging the module had before
-        shown = {k: v for k, v in logs.items() if not k.startswith("_")}
-        self.log_dict(shown, batch_size=batch_size, prog_bar=False, on_epoch=True, on_step=False)
+    def lightning_log(self, logs, batch_size):  # Lightning's own per-step on_epoch logging
+        self.log_dict(logs, batch_size=batch_size, prog_bar=False, on_epoch=True, on_step=False)
 
-    monkeypatch.setattr(WeakLabelModule, "_log", lightning_log)
-    monkeypatch.setattr(WeakLabelModule, "_log_epoch_means", lambda self, stage: None)
+    real_log_epoch = WeakLabelModule._log_epoch
+
+    def terms_only(self, stage):  # the terms' epoch values (accuracy) as before; the step means from Lightning
+        self._epoch_sums.clear()
+        real_log_epoch(self, stage)
+
+    monkeypatch.setattr(WeakLabelModule, "_accumulate", lightning_log)
+    monkeypatch.setattr(WeakLabelModule, "_log_epoch", terms_only)
     assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path / "old", *extra) == 0
     new = _values(next((tmp_path / "new").glob("smoke/version_0/metrics.csv")))
     old = _values(next((tmp_path / "old").glob("smoke/version_0/metrics.csv")))

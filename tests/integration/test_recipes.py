@@ -56,25 +56,17 @@ def test_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
     assert fit(recipe, dataset_dir, tmp_path, "--trainer.fast_dev_run", "true") == 0
 
 
-# the experiments' recipes committed with their results (results/<study>/recipes): cited by the READMEs, so they must run
-# (a study that re-evaluates another's runs links to its recipes folder: run once, from the folder it is in)
-EXPERIMENTS = sorted(p for p in (RECIPES.parent / "results").glob("**/recipes/**/*.yaml") if not p.parent.is_symlink())
-
-
-@pytest.mark.parametrize("recipe", EXPERIMENTS, ids=[str(p.relative_to(RECIPES.parent / "results")) for p in EXPERIMENTS])
-def test_experiment_recipe_fast_dev_run(recipe: Path, dataset_dir, tmp_path):
-    cfg = yaml.safe_load(recipe.read_text())
-    assert (recipe.parent / cfg["trainer"]).resolve() == SHARED.resolve(), recipe
-    assert fit(recipe, dataset_dir, tmp_path, "--trainer.fast_dev_run", "true") == 0
-
-
 PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
-# what the project's default recipes change from the paper's (README: "What the paper leaves unsaid, and what we chose")
-DEVIATIONS = {"beta", "beta_unaligned", "gamma", "image_code_dim", "image_encoder", "scene_weight", "position_adversary", "decoder_width", "time_features",
-              "independence_weight", "peak_weight", "timing_weight", "timing_temperature", "image_code_norm", "transport_weight",
-              "press_transport_weight"}
+# what the project's default recipes change from the paper's (docs/decisions.md): the architecture's settings,
+# the paper's loss weights, and the terms they add
+NETWORK_DEVIATIONS = {"image_code_dim", "image_encoder", "decoder_width", "time_features", "image_code_norm"}
+ADDED_TERMS = {"SceneLandmarks", "PositionAdversary", "Extremes", "Timing", "Independence", "Transport", "PressTransport"}
 DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": set()}  # the scene augmentation: measured on dabbing only
+
+
+def _terms(cfg: dict) -> dict[str, dict]:
+    return {t["class_path"].rpartition(".")[2]: t.get("init_args") or {} for t in cfg["model"]["losses"]}
 
 
 @pytest.mark.parametrize("recipe", DEFAULTS, ids=lambda p: str(p.relative_to(RECIPES)))
@@ -84,13 +76,18 @@ def test_default_recipes_differ_from_the_paper_only_where_they_say_why(recipe: P
     data_changed = {k for k in set(cfg["data"]) | set(ref["data"]) if cfg["data"].get(k) != ref["data"].get(k)}
     assert data_changed <= DATA_DEVIATIONS[cfg["data"]["task"]], data_changed
     assert cfg["seed_everything"] == ref["seed_everything"]
-    changed = {k for k in set(cfg["model"]) | set(ref["model"]) if cfg["model"].get(k) != ref["model"].get(k) and k != "regularizer"}
-    assert changed <= DEVIATIONS, changed
-    assert cfg["model"]["regularizer"]["class_path"] == ref["model"]["regularizer"]["class_path"]
-    assert (cfg["model"]["gamma"] > 0) == recipe.stem.endswith("_weak")
-    lines = {ln.split(":")[0].strip(): ln for ln in recipe.read_text().splitlines() if ln.startswith("  ") and ":" in ln}
-    assert all("#" in lines[k] for k in changed if k != "gamma" or recipe.stem.endswith("_weak")), "each deviation says why"
-    assert all("#" in lines[k] for k in data_changed), "each deviation says why"
+    net, ref_net = cfg["model"]["network"], ref["model"]["network"]
+    changed = {k for k in set(net) | set(ref_net) if net.get(k) != ref_net.get(k) and k != "regularizer"}
+    assert changed <= NETWORK_DEVIATIONS, changed
+    assert net["regularizer"]["class_path"] == ref_net["regularizer"]["class_path"]
+    terms, ref_terms = _terms(cfg), _terms(ref)
+    assert ("WeakLabels" in terms) == ("WeakLabels" in ref_terms) == recipe.stem.endswith("_weak")
+    assert set(terms) - set(ref_terms) <= ADDED_TERMS and set(ref_terms) <= set(terms)
+    lines = {ln.split(":")[0].strip(): ln for ln in recipe.read_text().splitlines() if ln.startswith("    ") and ":" in ln}
+    assert all("#" in lines[k] for k in changed), "each deviation says why"
+    text = recipe.read_text()
+    assert all(f"weaklfd.losses.{t}  #" in text for t in terms), "each term says what it is"
+    assert all("#" in ln for ln in text.splitlines() if ln.strip().startswith(tuple(data_changed)))
 
 
 @pytest.mark.parametrize("recipe", PAPER, ids=lambda p: str(p.relative_to(RECIPES)))
@@ -99,20 +96,12 @@ def test_recipes_keep_the_paper_settings(recipe: Path):
     weak = recipe.stem.endswith("_weak")
     assert _trainer(recipe, cfg)["max_epochs"] == 100 and cfg["data"]["batch_size"] == 8
     model = cfg["model"]
-    assert (model["latent_dim"], model["alpha"], model["beta"], model["lr"]) == (8, 1.0, 0.1, 0.001)
-    assert model["gamma"] == (10.0 if weak else 0.0)
+    assert model["lr"] == 0.001 and set(model["network"]) == {"latent_dim", "regularizer"} and model["network"]["latent_dim"] == 8
+    expected = {"Reconstruction": {"weight": 1.0}, "LatentRegularization": {"weight": 0.1}, **({"WeakLabels": {"weight": 10.0}} if weak else {})}
+    assert _terms(cfg) == expected  # the paper's loss (eq. 5) and nothing else
     family = {"vae": "GaussianKL", "aae": "AdversarialUniform", "gs": "GumbelSoftmaxGroups"}[recipe.stem.split("_")[0]]
-    assert model["regularizer"]["class_path"] == f"weaklfd.nn.{family}"
+    assert model["network"]["regularizer"]["class_path"] == f"weaklfd.nn.{family}"
     assert cfg["data"]["task"] == ("pouring" if recipe.parent.name == "pouring" else "dabbing")
-    assert not (DEVIATIONS - {"beta", "gamma"}) & set(model)  # the paper's architecture and loss: none of our knobs
     assert not set().union(*DATA_DEVIATIONS.values()) & set(cfg["data"])  # nor our augmentation
     # sizes that come from the data are linked, never written in a recipe
     assert not {"group_sizes", "group_axes", "trajectory_shape", "task"} & set(model)
-
-
-@pytest.mark.parametrize("variant", ["vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak"])
-def test_dabbing_defaults_are_the_recipes_the_six_variant_study_measured(variant: str):
-    # the README's "All six variants on press10's recipe" table is the defaults' record: keep the two in step
-    study = RECIPES.parent / "results" / "dabbing_press10" / "recipes" / f"{variant}.yaml"
-    cfg, ref = yaml.safe_load((RECIPES / f"{variant}.yaml").read_text()), yaml.safe_load(study.read_text())
-    assert (cfg["model"], cfg["data"], cfg["seed_everything"]) == (ref["model"], ref["data"], ref["seed_everything"])

@@ -77,7 +77,7 @@ def test_the_module_keeps_the_codes_in_its_state_and_loads_states_saved_without_
     from weaklfd.errors import WeakLFDError
     from weaklfd.module import WeakLabelModule
 
-    module = WeakLabelModule()
+    module = WeakLabelModule().net
     module.gauss_counts.fill_(1.0)  # as if fitted, to reach the sampler
     assert not module.has_demo_codes
     with pytest.raises(WeakLFDError, match="keeps no demonstration codes"):  # one line from the CLI
@@ -86,11 +86,11 @@ def test_the_module_keeps_the_codes_in_its_state_and_loads_states_saved_without_
     labels[torch.arange(7), torch.arange(7) % 5] = torch.arange(7) % 2
     module.set_demo_codes(codes, labels)
     state = module.state_dict()
-    fresh = WeakLabelModule()
+    fresh = WeakLabelModule().net
     fresh.load_state_dict(state)  # the buffers take the stored size
     assert torch.equal(fresh.demo_codes, codes) and torch.equal(fresh.demo_labels, labels)
     old = {k: v for k, v in state.items() if k not in ("demo_codes", "demo_labels")}
-    older = WeakLabelModule()
+    older = WeakLabelModule().net
     older.load_state_dict(old)  # strict, yet a state from before the codes loads
     assert not older.has_demo_codes
 

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import pytest
 from exports import FIXTURES, export_once, fixture_metrics
 from huggingface_hub import ModelCard
 
 from weaklfd.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
 from weaklfd.model_card import CardError, load_metrics, write_card
 
 
@@ -151,14 +154,13 @@ def test_a_pouring_model_round_trips_renders_and_generates(tmp_path):
 
     from weaklfd.demo import DemoSession
     from weaklfd.module import WeakLabelModule
-    from weaklfd.nn import GaussianKL
     from weaklfd.pretrained import WeakLabelModel
 
     torch.manual_seed(0)
-    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], regularizer=GaussianKL(), gamma=10.0)
+    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2]).net
     module.gauss_counts.fill_(20.0)
     module.gauss_means[:, 1, :3] = 1.0
-    WeakLabelModel(module).save_pretrained(tmp_path / "pour")
+    WeakLabelModel(module, {"variant": "vae_weak"}).save_pretrained(tmp_path / "pour")
     model = WeakLabelModel.from_pretrained(tmp_path / "pour")
     assert model.variant == "vae_weak" and model.info["group_axes"] == {"cup": 0, "side": 1, "amount": 2}
     metrics = {"task": "pouring", "model": {"variant": "vae_weak"},
@@ -179,11 +181,17 @@ def test_a_pouring_model_round_trips_renders_and_generates(tmp_path):
 
 
 def test_the_card_names_every_loss_term_the_recipe_turns_on():
+    import yaml
+
+    from weaklfd.model import ModelConfig
     from weaklfd.model_card import _loss_text
 
-    paper = {"alpha": 1.0, "beta": 1.0, "gamma": 10.0, "peak_weight": 0.0, "image_code_norm": False}
-    assert _loss_text(paper) == "Loss: 1.0 x MSE + 1.0 x regulariser + 10.0 x weak-label cross-entropy."
-    press10 = {**paper, "gamma": 300.0, "peak_weight": 100.0, "transport_weight": 1000.0, "image_code_norm": True}
-    text = _loss_text(press10)
-    assert "300.0 x weak-label cross-entropy + 100.0 x channel peak error + 1000.0 x dab transported" in text
-    assert "standardised over the batch" in text and "timing" not in text
+    def losses(recipe):
+        return yaml.safe_load((ROOT / "recipes" / recipe).read_text())["model"]["losses"]
+
+    assert _loss_text(losses("paper/vae_weak.yaml"), ModelConfig()) == "Loss: 1.0 x MSE + 0.1 x regulariser + 10.0 x weak-label cross-entropy."
+    text = _loss_text(losses("vae_weak.yaml"), ModelConfig(image_code_norm=True))
+    assert "300.0 x weak-label cross-entropy + 100.0 x scene-position loss on i + 300.0 x position adversary on c + 100.0 x channel peak error" in text
+    assert "1000.0 x dab transported to another scene + 10.0 x press transported to another scene" in text
+    assert "standardised over the batch" in text
+    assert "the recipe's" in _loss_text(None, ModelConfig())  # an export without its recipe says so

@@ -31,7 +31,7 @@ def test_bad_effort_limits_are_rejected(tmp_path):
 
 
 def test_study_chart_titles_say_how_the_trajectories_were_drawn():
-    from weaklfd.figures import draws_note
+    from weaklfd.conditioning import draws_note
 
     assert draws_note({"spread": 1.0, "sampler": "product"}) == ""  # the paper's sampling, single labels: nothing to add
     assert draws_note({"spread": 1.0, "sampler": "product"}, sampler=True) == ", product sampler"

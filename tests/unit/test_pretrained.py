@@ -16,9 +16,8 @@ from exports import export_once
 from safetensors.torch import load_file, save_file
 
 import weaklfd.pretrained as pretrained
-from weaklfd.checkpoint import load_module
 from weaklfd.cli import main
-from weaklfd.pretrained import PretrainedError, WeakLabelModel, export_checkpoint, scene_images
+from weaklfd.pretrained import PretrainedError, WeakLabelModel, export_checkpoint, load_model, scene_images
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +44,7 @@ def scene(dataset_dir):
 
 
 def test_export_generates_the_same_trajectories_as_the_checkpoint(smoke_ckpt, export32, scene):
-    module = load_module(smoke_ckpt)
+    module = load_model(smoke_ckpt).net
     model = WeakLabelModel.from_pretrained(export32)
     image = torch.from_numpy(scene.copy()).permute(2, 0, 1).float() / 255.0
     for spec, indices in (("press hard", {2: 1}), ("press softly and slowly behind the cube", {1: 1, 2: 0, 4: 0})):
@@ -71,8 +70,8 @@ def test_an_export_holds_weights_gaussians_and_ranges_but_no_optimiser_state(smo
     assert names == ["config.json", *scenes, "model.safetensors", "recipe.yaml"], names
     assert "model:" in (export32 / "recipe.yaml").read_text()  # the run's resolved LightningCLI config
     state = load_file(export32 / "model.safetensors")
-    module = load_module(smoke_ckpt)
-    assert set(state) == set(module.state_dict())
+    module = load_model(smoke_ckpt).net
+    assert set(state) == set(module.state_dict())  # the network's: no heads, no adversaries
     for key in ("channel_min", "channel_max", "gauss_means", "gauss_covariances", "gauss_counts"):
         assert torch.equal(state[key], module.state_dict()[key])
     assert not any("optim" in k or "exp_avg" in k for k in state)
@@ -86,7 +85,8 @@ def test_an_export_holds_weights_gaussians_and_ranges_but_no_optimiser_state(smo
     assert config["source"]["checkpoint_sha256"] == pretrained.sha256_file(smoke_ckpt)
     assert config["source"]["epoch"] == raw["epoch"]
     assert config["data"]["simulated"] is True and "simulator seed 0, realistic demonstrators" in config["data"]["provenance"]
-    assert "_instantiator" not in config["hyper_parameters"]
+    assert "hyper_parameters" not in config and config["model"]["latent_dim"] == 8 and config["format_version"] == 2
+    assert not any(k.startswith(("heads.", "scene_head.", "adversary.")) or "discriminator" in k for k in state)
 
 
 def test_float16_export_is_small_and_checked_against_the_checkpoint(smoke_ckpt, small_data, root, export32, scene):
@@ -99,7 +99,7 @@ def test_float16_export_is_small_and_checked_against_the_checkpoint(smoke_ckpt, 
     assert check["trajectories"] == 2 * 1 * 10 and check["classes_compared"] == 2 * 1 * 10 * 5  # num x scenes x labels (x groups)
     assert load_file(half / "model.safetensors")["gauss_means"].dtype == torch.float16 and config["float32_modules"] == []
     model = WeakLabelModel.from_pretrained(half)
-    assert all(p.dtype == torch.float32 for p in model.module.parameters())  # computed in float32
+    assert all(p.dtype == torch.float32 for p in model.net.parameters())  # computed in float32
     a = WeakLabelModel.from_pretrained(export32).generate(scene, "press hard", num=3, seed=1)
     b = model.generate(scene, "press hard", num=3, seed=1)
     assert np.abs(a.positions - b.positions).max() < 0.05
@@ -123,7 +123,7 @@ def test_loading_an_export_never_unpickles(export32, monkeypatch):
     monkeypatch.setattr(pickle, "loads", refuse)
     monkeypatch.setattr(pickle, "Unpickler", refuse)
     model = WeakLabelModel.from_pretrained(export32)
-    assert model.module.has_label_gaussians
+    assert model.net.has_label_gaussians
 
 
 def test_a_hub_repo_id_is_downloaded_through_the_hub_client(export32, scene, monkeypatch):
@@ -206,9 +206,9 @@ def test_broken_exports_are_one_line(export32, tmp_path, damage, match):
     elif damage == "corrupt_weights":
         (bad / "model.safetensors").write_bytes(b"\x00" * 64)
     elif damage == "foreign_regularizer":
-        _edit_config(bad, lambda c: c["hyper_parameters"].update(regularizer={"class_path": "os.system", "init_args": {}}))
+        _edit_config(bad, lambda c: c["model"].update(regularizer={"class_path": "os.system", "init_args": {}}))
     elif damage == "wrong_shape":
-        _edit_config(bad, lambda c: c["hyper_parameters"].update(latent_dim=12))
+        _edit_config(bad, lambda c: c["model"].update(latent_dim=12))
     elif damage == "newer_format":
         _edit_config(bad, lambda c: c.update(format_version=99))
     with pytest.raises(PretrainedError, match=match) as info:
@@ -224,8 +224,8 @@ def test_save_pretrained_round_trips(export32, tmp_path):
     os.umask(umask)
     assert stat.S_IMODE((tmp_path / "again" / "model.safetensors").stat().st_mode) == 0o666 & ~umask  # safetensors writes 0600
     again = WeakLabelModel.from_pretrained(tmp_path / "again")
-    for key, value in model.module.state_dict().items():
-        assert torch.equal(value, again.module.state_dict()[key]), key
+    for key, value in model.net.state_dict().items():
+        assert torch.equal(value, again.net.state_dict()[key]), key
     assert again.info["source"] == model.info["source"]  # provenance survives a re-save
     card = huggingface_hub.ModelCard.load(tmp_path / "again" / "README.md")
     assert card.data.library_name == "weaklfd" and "robotics" in card.data.tags
@@ -270,22 +270,21 @@ def test_a_tampered_safetensors_header_cannot_run_code(export32, tmp_path):
     [("AdversarialUniform", 10.0, "aae_weak"), ("GumbelSoftmaxGroups", 0.0, "gs"), ("GaussianKL", 0.0, "vae")],
 )
 def test_every_latent_family_round_trips(tmp_path, regularizer, gamma, variant):
-    import weaklfd.nn as nn
-
     torch.manual_seed(0)
     from weaklfd.module import WeakLabelModule
 
-    module = WeakLabelModule(regularizer=getattr(nn, regularizer)(), gamma=gamma)
+    losses = [{"class_path": "weaklfd.losses.WeakLabels", "init_args": {"weight": gamma}}] if gamma else []
+    module = WeakLabelModule(network={"regularizer": f"weaklfd.nn.{regularizer}"}, losses=losses).net
     module.gauss_counts.fill_(10.0)
-    WeakLabelModel(module).save_pretrained(tmp_path / variant, dtype="float16")
+    WeakLabelModel(module, {"variant": variant}).save_pretrained(tmp_path / variant, dtype="float16")
     loaded = WeakLabelModel.from_pretrained(tmp_path / variant)
-    assert loaded.variant == variant and type(loaded.module.regularizer).__name__ == regularizer
+    assert loaded.variant == variant and type(loaded.net.regularizer).__name__ == regularizer
     assert json.loads((tmp_path / variant / "config.json").read_text())["dtype"] == "float16"
     assert (tmp_path / variant / "model.safetensors").stat().st_size < 5e6
     for key, value in module.state_dict().items():
-        assert torch.allclose(value.float(), loaded.module.state_dict()[key].float(), atol=1e-2, rtol=1e-2), key
+        assert torch.allclose(value.float(), loaded.net.state_dict()[key].float(), atol=1e-2, rtol=1e-2), key
     image = torch.rand(3, 128, 128)
-    a, b = module.generate(image, {2: 1}, 2, 0), loaded.module.generate(image, {2: 1}, 2, 0)
+    a, b = module.generate(image, {2: 1}, 2, 0), loaded.net.generate(image, {2: 1}, 2, 0)
     assert torch.allclose(a["normalized"], b["normalized"], atol=0.05)
 
 
@@ -306,11 +305,10 @@ def test_a_float16_export_keeps_a_standardised_image_code_s_encoder_float32(tmp_
     # encoder's float16 rounding: that encoder stays float32, the rest of the weights are halved
     from safetensors.torch import load_file
 
-    import weaklfd.nn as nn
     from weaklfd.module import WeakLabelModule
 
     torch.manual_seed(0)
-    module = WeakLabelModule(regularizer=nn.GaussianKL(), image_code_norm=True)
+    module = WeakLabelModule(network={"image_code_norm": True}).net
     module.gauss_counts.fill_(10.0)
     WeakLabelModel(module).save_pretrained(tmp_path / "normed", dtype="float16")
     tensors = load_file(tmp_path / "normed" / "model.safetensors")
@@ -319,10 +317,10 @@ def test_a_float16_export_keeps_a_standardised_image_code_s_encoder_float32(tmp_
     assert {d for k, d in floats.items() if not k.startswith("image_encoder.")} == {torch.float16}
     assert json.loads((tmp_path / "normed" / "config.json").read_text())["float32_modules"] == ["image_encoder"]
     loaded = WeakLabelModel.from_pretrained(tmp_path / "normed")
-    assert loaded.module.hparams.image_code_norm and all(p.dtype == torch.float32 for p in loaded.module.parameters())
+    assert loaded.net.config.image_code_norm and all(p.dtype == torch.float32 for p in loaded.net.parameters())
     loaded.save_pretrained(tmp_path / "again", dtype="float32")  # a float32 re-save keeps nothing back, and says so
     assert "float32_modules" not in json.loads((tmp_path / "again" / "config.json").read_text())
     image = torch.rand(3, 128, 128)
-    module.eval(), loaded.module.eval()
-    a, b = module.generate(image, {2: 1}, 2, 0), loaded.module.generate(image, {2: 1}, 2, 0)
+    module.eval(), loaded.net.eval()
+    a, b = module.generate(image, {2: 1}, 2, 0), loaded.net.generate(image, {2: 1}, 2, 0)
     assert torch.allclose(a["normalized"], b["normalized"], atol=0.05)

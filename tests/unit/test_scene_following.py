@@ -26,18 +26,19 @@ def test_pearson_and_shapes():
 
 
 def test_evaluation_scores_zero_when_the_image_code_is_constant(smoke_ckpt, dataset_dir):
-    from weaklfd.checkpoint import load_module
     from weaklfd.evaluation import held_out_scenes, image_code_std, load_demos, make_labeler, scene_following_scores
 
-    module = load_module(smoke_ckpt)
+    from weaklfd.pretrained import load_model
+
+    module = load_model(smoke_ckpt).net
     labeler = make_labeler(module)
     test = load_demos(dataset_dir, module.schema, "test", module.channel_min, module.channel_max)
     train = load_demos(dataset_dir, module.schema, "train", module.channel_min, module.channel_max)
     scenes = held_out_scenes(test, module.schema)
 
-    class Constant(torch.nn.Module):  # what issue 8 measured: the same code for every scene
+    class Constant(torch.nn.Module):  # what the paper's encoder learnt here: the same code for every scene
         def forward(self, image):
-            return torch.zeros(len(image), module.hparams.image_code_dim)
+            return torch.zeros(len(image), module.config.image_code_dim)
 
     module.image_encoder = Constant()
     scores = scene_following_scores(module, labeler, scenes, train, num=4, seed=0)

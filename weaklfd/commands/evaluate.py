@@ -52,7 +52,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
 
 def print_tables(result: dict, console: Console) -> None:
     """The single-label, composition and disentanglement tables of one metrics dict."""
-    from weaklfd.figures import draws_note
+    from weaklfd.conditioning import draws_note
 
     at = draws_note(result)
     table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each{at}")

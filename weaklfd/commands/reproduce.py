@@ -17,7 +17,7 @@ from weaklfd.commands.evaluate import count
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
-    from weaklfd.reproduce import VARIANTS
+    from weaklfd.provenance import VARIANTS
 
     p = verbs.add_parser("reproduce", help="the paper's study: train, evaluate, tables.md, metrics.json, figures")
     p.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))

@@ -38,14 +38,17 @@ from lightning.pytorch.cli import LightningArgumentParser, LightningCLI
 
 from datamodules import WeakLabelDataModule
 from weaklfd.atomic import atomic_write_bytes
-from weaklfd.checkpoint import CheckpointError, read_checkpoint
-from weaklfd.cli import LIGHTNING_VERBS as VERBS
-from weaklfd.errors import WeakLFDError
+from weaklfd.checkpoint import read_checkpoint
+from weaklfd.commands import LIGHTNING_VERBS as VERBS
+from weaklfd.errors import CheckpointError, WeakLFDError
+from weaklfd.model.upgrade import is_flat, upgrade_hparams, upgrade_state
 from weaklfd.module import WeakLabelModule
 from weaklfd.progress import LossProgressBar
 from weaklfd.run_folder import MetricsHistory, run_folder_lock
 
 SPECIAL_CKPT = ("last", "best", "hpc", "registry")
+_OLD_RESUME = ("checkpoint {path} was written before weaklfd split the network from its loss terms: it loads for "
+               "validate, test, generate, evaluate and export, but a fit cannot resume from it; start the fit afresh")
 DEFAULT_LOG_NAME = "lightning_logs"  # CSVLogger's and TensorBoardLogger's default name
 
 
@@ -54,11 +57,18 @@ class SafeCheckpointIO(TorchCheckpointIO):
     once, ``weights_only=True``, one CheckpointError line for a corrupt, truncated or foreign file
     (``--ckpt_path last`` included)."""
 
-    def __init__(self, task: str | None = None):
-        self.task = task
+    def __init__(self, task: str | None = None, resuming: bool = False):
+        self.task, self.resuming = task, resuming
 
     def load_checkpoint(self, path, map_location=None, weights_only=None) -> dict:
-        return read_checkpoint(path, task=self.task)
+        ckpt = read_checkpoint(path, task=self.task)
+        if is_flat(ckpt["hyper_parameters"]):  # written before the network was split from its losses
+            if self.resuming:
+                raise CheckpointError(_OLD_RESUME.format(path=path))
+            flat = ckpt["hyper_parameters"]
+            ckpt["hyper_parameters"] = upgrade_hparams(flat, f"checkpoint {path}")
+            ckpt["state_dict"] = upgrade_state(ckpt["state_dict"], flat)
+        return ckpt
 
     def save_checkpoint(self, checkpoint: dict, path, storage_options=None) -> None:
         """Written whole to a temporary sibling, then renamed: a kill mid-write leaves the old file."""
@@ -101,6 +111,10 @@ class WeakLFDCLI(LightningCLI):
             return
         ckpt = read_checkpoint(path, task=config.get("data", {}).get("task"))
         hparams = {k: v for k, v in ckpt["hyper_parameters"].items() if k != "_instantiator"}
+        if is_flat(hparams):
+            if subcommand == "fit":
+                raise CheckpointError(_OLD_RESUME.format(path=path))
+            hparams = upgrade_hparams(hparams, f"checkpoint {path}")
         if "_class_path" in hparams:
             hparams = {"class_path": hparams.pop("_class_path"), "dict_kwargs": hparams}
         try:
@@ -124,7 +138,7 @@ class WeakLFDCLI(LightningCLI):
             kwargs["callbacks"] = [*callbacks, LossProgressBar()]
         trainer = super().instantiate_trainer(**kwargs)
         task = getattr(self.datamodule, "hparams", {}).get("task")
-        trainer.strategy.checkpoint_io = SafeCheckpointIO(task)
+        trainer.strategy.checkpoint_io = SafeCheckpointIO(task, resuming=self.config.get("subcommand") == "fit")
         return trainer
 
     def _prepare_subcommand_kwargs(self, subcommand: str) -> dict:
@@ -269,10 +283,3 @@ def run(argv: Sequence[str]) -> int:
     finally:
         sys.argv = saved_argv
     return 0
-
-
-def lightning_main() -> None:
-    """Console script ``lightning``: the same CLI under the name the Lightning docs use."""
-    from weaklfd.cli import entry
-
-    entry()

@@ -43,34 +43,3 @@ def masked_cross_entropy(logits: list[torch.Tensor], labels: torch.Tensor) -> to
         per_sample = per_sample + torch.where(present[:, j], ce, torch.zeros_like(ce))
     labelled = present.any(dim=1)
     return per_sample.sum() / labelled.sum().clamp(min=1)
-
-
-def unlabelled_entropy(logits: list[torch.Tensor], labels: torch.Tensor) -> torch.Tensor:
-    """sum_j 1[y_j absent] H(softmax(logits_j)), averaged over the batch: how unsure the heads are of
-    the groups a sample carries no label for (entropy minimisation, Grandvalet & Bengio 2005).
-
-    Every demonstration has a value in every group (a dab is left or right of the cube whether or not
-    the demonstrator said so), so a head should be sure of it for every sample, labelled or not.
-
-    Args:
-        logits: one (B, L_j) tensor per group.
-        labels: (B, G) long, -1 where the group has no label.
-
-    Returns:
-        A scalar in [0, sum_j log L_j].
-
-    >>> flat, sure = [torch.zeros(2, 2)], [torch.tensor([[9.0, -9.0], [-9.0, 9.0]])]
-    >>> round(float(unlabelled_entropy(flat, torch.tensor([[-1], [-1]]))), 4)  # log 2
-    0.6931
-    >>> float(unlabelled_entropy(flat, torch.tensor([[0], [1]])))  # labelled: the CE's business
-    0.0
-    >>> float(unlabelled_entropy(sure, torch.tensor([[-1], [-1]]))) < 1e-6
-    True
-    """
-    absent = labels < 0  # (B, G)
-    per_sample = logits[0].new_zeros(labels.shape[0])
-    for j, group_logits in enumerate(logits):
-        log_p = torch.log_softmax(group_logits, dim=-1)
-        entropy = -(log_p.exp() * log_p).sum(-1)  # (B,)
-        per_sample = per_sample + torch.where(absent[:, j], entropy, torch.zeros_like(entropy))
-    return per_sample.mean()

@@ -1,6 +1,6 @@
 """A dependence measure between latent axes: the normalised HSIC of every pair, with Gaussian kernels.
 
-Used by ``independence_weight`` (:class:`weaklfd.module.WeakLabelModule`). The Gaussian KL of a VAE is
+Used by :class:`weaklfd.losses.Independence`. The Gaussian KL of a VAE is
 the same for every rotation of the code, and a weak-label head only asks its axis to separate its
 labelled demonstrations, so an encoder may put a mix of force and duration on both axes and still
 satisfy both heads. The demonstrators' intents are drawn independently and each is two-valued, so

@@ -1,8 +1,8 @@
 """A scene encoder that reads object positions: convolutions, then a spatial softmax (keypoints).
 
 Deviation from the paper's image encoder (five stride-2 convolutions and two dense layers): that
-encoder's code was constant across scenes after training (std < 1e-5 over the 100 training images,
-issue 8), so the decoder never learnt where the cube is. A spatial softmax (Levine et al. 2016,
+encoder's code was constant across scenes after training (std < 1e-5 over the 100 training
+images), so the decoder never learnt where the cube is. A spatial softmax (Levine et al. 2016,
 "End-to-End Training of Deep Visuomotor Policies"; Finn et al. 2016, "Deep Spatial Autoencoders")
 turns every feature map into the expected (u, v) of its activation: a red-cube detector in the
 first layers gives the cube's image position directly, linear in the scene, which is what the
@@ -25,10 +25,6 @@ class SpatialSoftmax(nn.Module):
     def __init__(self, temperature: float = 1.0):
         super().__init__()
         self.log_temperature = nn.Parameter(torch.tensor(float(temperature)).log())
-
-    def log_attention(self, features: torch.Tensor) -> torch.Tensor:
-        """(B, K, H, W) -> (B, K, H * W) log of each map's softmax over its cells."""
-        return (features.flatten(2) / self.log_temperature.exp()).log_softmax(-1)
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         b, k, h, w = features.shape
@@ -70,33 +66,3 @@ class KeypointImageEncoder(nn.Module):
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         """(B, 3, H, W) in [0, 1] -> (B, code_dim)."""
         return self.fc(self.keypoints(self.convs(image)))
-
-    def forward_with_attention(self, image: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(B, 3, H, W) -> the code (B, code_dim), as :meth:`forward`, and every map's log-softmax
-        (B, keypoints, h, w) over its cells (32 x 32 for 128 x 128 images)."""
-        features = self.convs(image)
-        b, k, h, w = features.shape
-        return self.fc(self.keypoints(features)), self.keypoints.log_attention(features).view(b, k, h, w)
-
-
-def keypoint_loss(log_attention: torch.Tensor, landmarks: torch.Tensor, sigma_cells: float = 1.5) -> torch.Tensor:
-    """Cross-entropy of keypoint map o's attention (the first O of (B, K, h, w) log-softmax maps)
-    against a Gaussian of ``sigma_cells`` cells around object o's segmented position ((B, O, 2) (u, v)
-    in [-1, 1], NaN where not found), averaged over the objects found (0 if none).
-
-    Unlike the error of the expected position, which moves an attention that sits elsewhere only
-    through the few cells it covers, this term raises the map's value at the object's cell from the
-    first step."""
-    b, k, h, w = log_attention.shape
-    objects = landmarks.shape[1]
-    if objects > k:
-        raise ValueError(f"{objects} objects need at least as many keypoint maps, got {k}")
-    u = torch.linspace(-1.0, 1.0, w, device=landmarks.device, dtype=log_attention.dtype)
-    v = torch.linspace(-1.0, 1.0, h, device=landmarks.device, dtype=log_attention.dtype)
-    found = torch.isfinite(landmarks).all(-1)  # (B, O)
-    target = torch.nan_to_num(landmarks).to(log_attention.dtype)
-    cell_u, cell_v = 2.0 / (w - 1), 2.0 / (h - 1)
-    d2 = ((u[None, None, None, :] - target[..., 0, None, None]) / cell_u) ** 2 + ((v[None, None, :, None] - target[..., 1, None, None]) / cell_v) ** 2
-    weights = torch.softmax(-(d2 / (2 * sigma_cells**2)).flatten(2), dim=-1)  # (B, O, h * w)
-    ce = -(weights * log_attention[:, :objects].flatten(2)).sum(-1)  # (B, O)
-    return (ce * found).sum() / found.sum().clamp(min=1)

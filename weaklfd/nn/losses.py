@@ -1,7 +1,6 @@
 """Loss terms on reconstructions and scene codes, beyond the paper's MSE, KL and CE (each off by default).
 
-Used by :class:`weaklfd.module.WeakLabelModule` (``scene_weight``, ``position_adversary``, ``peak_weight``,
-``timing_weight``, ``transport_weight``); shapes: B batch, T time, C channels, O objects.
+Used by :mod:`weaklfd.losses`; shapes: B batch, T time, C channels, O objects.
 """
 
 from __future__ import annotations

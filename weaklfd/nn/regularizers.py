@@ -1,47 +1,45 @@
-"""Latent regularisers: how c is sampled from the encoder's output and what keeps it near the prior.
+"""Latent regularisers: how c is sampled from the encoder's output, its prior, and what keeps it near the prior.
 
-One class per model family, chosen in the recipe (``model.init_args.regularizer``):
+One class per model family, named in the recipe (``model.network.regularizer``):
 
 - ``GaussianKL`` (VAE): c ~ N(mu, sigma^2), KL to N(0, I).
-- ``AdversarialUniform`` (AAE): c = tanh(mu + sigma * eps) in (-1, 1)^Z, a discriminator tells it from
-  U(-1, 1)^Z samples (Makhzani et al. 2015); the encoder is trained to fool it.
+- ``AdversarialUniform`` (AAE): c = tanh(mu + sigma * eps) in (-1, 1)^Z; a discriminator tells it from
+  U(-1, 1)^Z samples (Makhzani et al. 2015) and the encoder is trained to fool it. The discriminator is
+  training-only: :class:`~weaklfd.losses.LatentRegularization` owns it.
 - ``GumbelSoftmaxGroups`` (GS): the axes tied to concept groups carry one relaxed categorical
   (Gumbel-Softmax, Jang et al. 2017) per group, KL to a uniform categorical; the other axes are
   Gaussian as in the VAE.
 
-All return a regularisation loss already reduced as sum over latent dimensions, mean over the batch.
-Where the term is a sum over axes (the KLs), each axis' share is scaled by ``axis_weights`` (ones
-unless the module sets them: a stronger information bottleneck on the axes tied to no concept).
+``penalty`` (the KL families) is reduced as sum over latent dimensions, mean over the batch; each axis'
+share is scaled by ``axis_weights`` (ones unless the loss sets them: a stronger information bottleneck
+on the axes tied to no concept).
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 
 import torch
 from torch import nn
+
+from weaklfd.errors import ConfigError
 
 
 class LatentRegularizer(nn.Module):
     """Interface of a latent family; ``build`` is called once with the data-derived sizes."""
 
     adversarial: bool = False
-    init_args: dict = {}  # constructor arguments, for config()
-
-    def config(self) -> dict:
-        """``{"class_path", "init_args"}`` that rebuilds this regulariser (as in a recipe)."""
-        cls = type(self)
-        return {"class_path": f"{cls.__module__}.{cls.__qualname__}", "init_args": dict(self.init_args)}
+    init_args: dict = {}  # constructor arguments
 
     @staticmethod
-    def from_config(config: dict) -> "LatentRegularizer":
-        """Rebuild a regulariser from ``config()`` (a checkpoint's hyper-parameters)."""
-        module_name, _, name = str(config.get("class_path", "")).rpartition(".")
-        cls = getattr(importlib.import_module(module_name), name, None) if module_name else None
-        if not (isinstance(cls, type) and issubclass(cls, LatentRegularizer)):
-            raise ValueError(f"{config.get('class_path')!r} is not a LatentRegularizer")
-        return cls(**config.get("init_args", {}))
+    def from_spec(spec: dict) -> "LatentRegularizer":
+        """The regulariser of a checked ``{"class_path", "init_args"}`` (:func:`weaklfd.model.config.regularizer_spec`):
+        looked up by name among this module's classes, nothing imported."""
+        cls = {c.__name__: c for c in (GaussianKL, AdversarialUniform, GumbelSoftmaxGroups)}[spec["class_path"].rpartition(".")[2]]
+        try:
+            return cls(**spec.get("init_args", {}))
+        except TypeError as err:
+            raise ConfigError(f"{spec['class_path']}: {err}") from None
 
     def build(self, latent_dim: int, group_sizes: list[int], group_axes: list[int]) -> None:
         self.latent_dim = latent_dim
@@ -56,11 +54,15 @@ class LatentRegularizer(nn.Module):
 
     def sample(
         self, mean: torch.Tensor, logvar: torch.Tensor, step: int, generator: torch.Generator | None = None
-    ) -> tuple[torch.Tensor, torch.Tensor, dict]:
-        """Posterior sample c (B, Z), the regularisation loss (scalar) and extra values to log.
+    ) -> tuple[torch.Tensor, dict]:
+        """Posterior sample c (B, Z) and extra values (GS: ``tau`` and ``group_logits``).
 
         ``generator`` draws every random number, so a sample is a pure function of it.
         """
+        raise NotImplementedError
+
+    def penalty(self, mean: torch.Tensor, logvar: torch.Tensor, extra: dict) -> torch.Tensor:
+        """The KL to the prior (scalar): summed over axes (weighted by ``axis_weights``), averaged over the batch."""
         raise NotImplementedError
 
     def posterior(self, mean: torch.Tensor, logvar: torch.Tensor, n: int, step: int, generator=None) -> torch.Tensor:
@@ -85,8 +87,10 @@ class GaussianKL(LatentRegularizer):
     """VAE: reparameterised Gaussian posterior, KL to the standard normal prior."""
 
     def sample(self, mean, logvar, step, generator=None):
-        c = mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator)
-        return c, (gaussian_kl(mean, logvar) * self.axis_weights).sum(-1).mean(), {}
+        return mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator), {}
+
+    def penalty(self, mean, logvar, extra):
+        return (gaussian_kl(mean, logvar) * self.axis_weights).sum(-1).mean()
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
@@ -97,50 +101,29 @@ class GaussianKL(LatentRegularizer):
 
 
 class AdversarialUniform(LatentRegularizer):
-    """AAE with a uniform prior U(low, high)^Z and a discriminator on c (``axis_weights`` unused:
-    the adversarial term is not a sum over axes).
+    """AAE with a uniform prior U(low, high)^Z; its discriminator on c is the loss's
+    (:class:`~weaklfd.losses.LatentRegularization`), so an export carries none.
 
     Args:
-        hidden: widths of the discriminator's hidden layers.
         low: lower end of the prior's support.
         high: upper end of the prior's support.
     """
 
     adversarial = True
 
-    def __init__(self, hidden: tuple[int, ...] = (64, 64), low: float = -1.0, high: float = 1.0):
+    def __init__(self, low: float = -1.0, high: float = 1.0):
         super().__init__()
-        self.hidden, self.low, self.high = tuple(hidden), low, high
-        self.init_args = {"hidden": list(hidden), "low": low, "high": high}
-
-    def build(self, latent_dim, group_sizes, group_axes):
-        super().build(latent_dim, group_sizes, group_axes)
-        layers, d = [], latent_dim
-        for h in self.hidden:
-            layers += [nn.Linear(d, h), nn.LeakyReLU(0.2)]
-            d = h
-        layers.append(nn.Linear(d, 1))
-        self.discriminator = nn.Sequential(*layers)
+        if not (math.isfinite(low) and math.isfinite(high) and low < high):
+            raise ConfigError(f"AdversarialUniform needs finite low < high, got {low}, {high}")
+        self.low, self.high = float(low), float(high)
+        self.init_args = {"low": self.low, "high": self.high}
 
     def _squash(self, z: torch.Tensor) -> torch.Tensor:
         # bound the encoder's output to the prior's support
         return self.low + (self.high - self.low) * (torch.tanh(z) + 1.0) / 2.0
 
     def sample(self, mean, logvar, step, generator=None):
-        c = self._squash(mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator))
-        # the encoder's adversarial loss: make the discriminator call c a prior sample (label 1)
-        logits = self.discriminator(c)
-        fool = nn.functional.binary_cross_entropy_with_logits(logits, torch.ones_like(logits))
-        return c, fool, {}
-
-    def discriminator_loss(self, c: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """BCE of telling prior samples (1) from encoded c (0), and the discriminator's accuracy."""
-        real = self.prior(c.shape[0], generator).to(c)
-        logits = self.discriminator(torch.cat([real, c.detach()]))
-        target = torch.cat([torch.ones(len(real), 1), torch.zeros(len(c), 1)]).to(logits)
-        loss = nn.functional.binary_cross_entropy_with_logits(logits, target)
-        accuracy = ((logits > 0).to(target) == target).float().mean()
-        return loss, accuracy
+        return self._squash(mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator)), {}
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
@@ -219,11 +202,14 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         onehots = [self._relaxed(lg, tau, lg.shape, generator) for lg in logits]
         logvar = self._continuous_logvar(logvar)
         c = self._embed(mean + (0.5 * logvar).exp() * _noise(mean.shape, mean, generator), onehots)
+        # the categoricals are the groups' label variables: the weak-label loss reads them too (label_logits)
+        return c, {"tau": tau, "group_logits": logits}
+
+    def penalty(self, mean, logvar, extra):
+        logvar = self._continuous_logvar(logvar)
         kl_gauss = (gaussian_kl(mean, logvar) * self.continuous * self.axis_weights).sum(-1)  # (B,)
-        kl_cat = sum((lg.softmax(-1) * (lg.log_softmax(-1) + math.log(lg.shape[-1]))).sum(-1) for lg in logits)
-        # the categoricals are the groups' label variables: the module's weak-label loss reads them too
-        extra = {"tau": tau, "group_logits": logits} if self.label_logits else {"tau": tau}
-        return c, (kl_gauss + kl_cat).mean(), extra
+        kl_cat = sum((lg.softmax(-1) * (lg.log_softmax(-1) + math.log(lg.shape[-1]))).sum(-1) for lg in extra["group_logits"])
+        return (kl_gauss + kl_cat).mean()
 
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)

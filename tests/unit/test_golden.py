@@ -1,0 +1,96 @@
+"""The network and its loss terms compute what the model code computed before they were split apart.
+
+tests/golden/ holds, from the code before the split (``git show f555871:tests/golden/freeze.py``): every
+committed recipe's loss terms on two fixed batches per task (weights a pure function of each parameter's old
+name), and ``generate()`` of both committed exports. Old parameter names reach the new module through the same
+mapping that loads old checkpoints (:func:`weaklfd.model.upgrade.upgrade_state`).
+"""
+
+from __future__ import annotations
+
+import json
+import zlib
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+
+from weaklfd.model.upgrade import upgrade_state
+from weaklfd.module import WeakLabelModule
+
+ROOT = Path(__file__).resolve().parents[2]
+GOLDEN = ROOT / "tests" / "golden"
+LOSSES = json.loads((GOLDEN / "losses.json").read_text())
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """The outputs were frozen with one torch thread: more threads split a convolution's sums differently."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:
+    """As the freezing script: name -> uniform in +-1/sqrt(fan_in), seeded by crc32(name)."""
+    out = {}
+    for name, shape in shapes.items():
+        g = torch.Generator().manual_seed(zlib.crc32(name.encode()))
+        fan_in = (torch.Size(shape)[1:].numel() if len(shape) > 1 else max(torch.Size(shape).numel(), 1))
+        out[name] = (torch.rand(shape, generator=g, dtype=torch.float64) * 2 - 1).mul(1.0 / fan_in ** 0.5).float()
+    return out
+
+
+def module_of(recipe: str, batches: dict) -> WeakLabelModule:
+    cfg = yaml.safe_load((ROOT / recipe).read_text())
+    return WeakLabelModule(task=cfg["data"]["task"], group_sizes=batches["group_sizes"], group_axes=batches["group_axes"],
+                           trajectory_shape=tuple(batches["trajectory_shape"]), **cfg["model"])
+
+
+@pytest.mark.parametrize("recipe", sorted(LOSSES))
+def test_every_recipe_computes_the_frozen_loss_terms(recipe):
+    golden = LOSSES[recipe]
+    cfg = yaml.safe_load((ROOT / recipe).read_text())
+    batches = torch.load(GOLDEN / f"batches_{cfg['data']['task']}.pt", weights_only=True)
+    module = module_of(recipe, batches)
+    weak = module.weak_labels is not None
+    state = upgrade_state(fill_by_name(golden["parameters"]), {"gamma": 1.0 if weak else 0.0})
+    missing, unexpected = module.load_state_dict({**module.state_dict(), **state}, strict=False)
+    assert not unexpected and set(state) | {k for k, _ in module.named_buffers(prefix="")} >= {k for k, _ in module.named_parameters()}
+    module.net.channel_min.copy_(batches["channel_min"])
+    module.net.channel_max.copy_(batches["channel_max"])
+    for step in golden["steps"]:
+        module.train(step["mode"] == "train")
+        batch = {k: v.float() / 255 if k == "image" else v for k, v in batches["batches"][step["batch"]].items()}
+        stage = "train" if step["mode"] == "train" else "val"
+        with torch.no_grad():
+            loss, logs, c = module._losses(batch, stage, step["batch"])
+        assert float(loss) == step["loss"], (stage, step["batch"])  # bitwise: the same operations in the same order
+        expected = {k: v for k, v in step["logs"].items() if not (k.endswith("/ce") and not weak)}  # no heads without labels
+        assert {k: float(v) for k, v in logs.items()} == expected
+        if "disc_loss" in step:
+            disc, _ = module.losses["latent_regularization"].discriminator_loss(c, module._noise("disc", step["batch"]))
+            assert float(disc.detach()) == step["disc_loss"]
+
+
+@pytest.mark.parametrize("task", ["dabbing", "pouring"])
+def test_the_committed_exports_generate_the_frozen_trajectories(task):
+    from weaklfd.images import to_image_tensor
+    from weaklfd.pretrained import WeakLabelModel
+
+    golden = torch.load(GOLDEN / f"generate_{task}.pt", weights_only=True)
+    model = WeakLabelModel.from_pretrained(str(ROOT / "models" / task))
+    for key, expected in golden.items():
+        name, spec, sampler = key.split("|")
+        image, _ = to_image_tensor(str(ROOT / "models" / task / "examples" / name))
+        s = list(json.loads(spec).items())
+        spec = {int(g): l for g, l in s}
+        seed = 7 + [json.dumps(x) for x in SPECS[task]].index(json.dumps(dict(s)))
+        gen = model.net.generate(image, spec, n=3, seed=seed, sampler=sampler)
+        torch.testing.assert_close(torch.cat([gen["positions"], gen["efforts"]], -1), expected, rtol=0, atol=0)
+
+
+SPECS = {"dabbing": [{}, {"0": 0}, {"2": 1}, {"2": 1, "3": 1, "4": 1}, {"0": 0, "2": 1, "3": 1, "4": 1}],
+         "pouring": [{}, {"0": 1}, {"1": 1}, {"0": 0, "1": 1, "2": 1}]}

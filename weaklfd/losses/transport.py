@@ -1,0 +1,96 @@
+"""The dab and the press moved to another scene (dabbing; not in the paper).
+
+Each demonstration's posterior mean is decoded with another demonstration's image code (a random permutation
+of the batch, which may leave a row its own). With one demonstration per scene the decoder could take where and
+how hard a demonstration pressed from which scene it is in; these terms ask c to carry both. The image code is
+detached everywhere here, in the posterior too: with that path open the scene loss stalled.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from weaklfd.losses.base import LossTerm, Step
+from weaklfd.nn.losses import dab_landmarks
+from weaklfd.schema import LANDMARKS, TRAJECTORY
+
+
+def transported(step: Step) -> dict:
+    """The decode both terms read, once per step: ``perm``, the decoded and the own trajectories in radians and
+    newton metres (``positions``/``efforts``, ``own_positions``/``own_efforts``)."""
+    if "transported" not in step.cache:
+        net, batch = step.net, step.batch
+        i = step.out["i"].detach()
+        c, _ = net.posterior(i, batch[TRAJECTORY])
+        perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
+        positions, efforts = net.denormalize(net.decode(c, i[perm]))
+        own_positions, own_efforts = net.denormalize(batch[TRAJECTORY])
+        step.cache["transported"] = {"c": c, "perm": perm, "positions": positions, "efforts": efforts,
+                                     "own_positions": own_positions, "own_efforts": own_efforts}
+    return step.cache["transported"]
+
+
+class Transport(LossTerm):
+    """weight * D: the squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
+    cubes were both found, 0 if none) of the transported trajectory's dab (the tool's lowest point, in the image)
+    against the row's own dab moved with the cube: where the dab lies relative to the cube comes from c.
+
+    Args:
+        weight: the term's weight.
+    """
+
+    name = "transport"
+    tasks = ("dabbing",)
+
+    def setup(self, net) -> None:
+        super().setup(net)
+        from weaklfd.robot.camera import Kinect2Camera
+        from weaklfd.robot.fast_fk import SerialArmKinematics
+        from weaklfd.robot.kinematics import PR2Arm
+
+        arm = PR2Arm(dtype=torch.float32)  # the dab's pixel as the heuristics find it (the default arm and camera)
+        self._geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
+
+    def forward(self, step: Step):
+        if len(step.out["i"]) < 2:
+            return [], {}
+        t = transported(step)
+        made = dab_landmarks(t["positions"], *self._geometry)
+        with torch.no_grad():
+            own = dab_landmarks(t["own_positions"], *self._geometry)
+        cube = step.batch[LANDMARKS][:, 0].to(made)
+        target = own - cube + cube[t["perm"]]
+        found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
+        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
+        transport = err[found].mean() if found.any() else t["c"].sum() * 0.0
+        return [self.weight * transport], {self.name: transport}
+
+
+class PressTransport(LossTerm):
+    """weight * F: the squared error (units of 20 N, summed over time and x, y, z, averaged over the batch) of
+    the force the tool applies in the transported trajectory, solved from its efforts through the PR2 arm's
+    torque model (:meth:`~weaklfd.nn.physics.PhysicsEfforts.contact_force`), against the demonstration's own.
+    The efforts themselves differ from scene to scene with the pose; the force does not.
+
+    Args:
+        weight: the term's weight.
+    """
+
+    name = "press_transport"
+    tasks = ("dabbing",)
+
+    def setup(self, net) -> None:
+        super().setup(net)
+        from weaklfd.nn.physics import PhysicsEfforts
+
+        self._physics = PhysicsEfforts()
+
+    def forward(self, step: Step):
+        if len(step.out["i"]) < 2:
+            return [], {}
+        t = transported(step)
+        with torch.no_grad():
+            own_force = self._physics.contact_force(t["own_positions"], t["own_efforts"])
+        err = (self._physics.contact_force(t["positions"], t["efforts"]) - own_force) / self._physics.force_scale
+        press = err.pow(2).sum(dim=(1, 2)).mean()
+        return [self.weight * press], {self.name: press}

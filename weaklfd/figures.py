@@ -17,7 +17,7 @@ from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from weaklfd.conditioning import changed_draws
+from weaklfd.conditioning import draws_note
 from weaklfd.evaluation import write_atomic
 from weaklfd.plots import TIME_CMAP, project_tool_path
 from weaklfd.robot.camera import Kinect2Camera

@@ -17,6 +17,7 @@ from collections import Counter
 from pathlib import Path
 
 from weaklfd.atomic import atomic_files
+from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 from weaklfd.errors import WeakLFDError
 from weaklfd.images import read_scene_image
 from weaklfd.pretrained import load_model
@@ -57,6 +58,9 @@ def generate_files(
         it to match the specification and the mismatching groups ("speed=slow"); None where they can judge
         none of the specified groups (no landmark in the scene) or nothing was specified.
     """
+    resolve_sampler(sampler, "--sampler")  # the flags' names in the one error line
+    check_spread(spread, "--spread")
+    check_emphasis(emphasis, "--emphasis")
     if not 1 <= num <= MAX_NUM:
         raise WeakLFDError(f"--num must be between 1 and {MAX_NUM}, got {num}")
     if not (math.isfinite(rate_hz) and rate_hz > 0):
@@ -67,7 +71,7 @@ def generate_files(
     model = load_model(ckpt)
     image = read_scene_image(image_path)
     out = model.generate(image, spec, num, seed, rate_hz=rate_hz, sampler=sampler, spread=spread, emphasis=emphasis)
-    verdicts = _verdicts(out.verdicts())
+    verdicts = out.matches()
     created = not out_dir.exists()
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -88,15 +92,6 @@ def generate_files(
             _remove_if_empty(out_dir)
         raise
     return paths, verdicts
-
-
-def _verdicts(rows: list[dict]) -> list[tuple[bool, str]] | None:
-    """:meth:`~weaklfd.trajectories.GeneratedTrajectories.verdicts` as (matched, "group=label, ...") per
-    trajectory; None where no specified group can be judged."""
-    if not rows or all(v["ok"] is None for row in rows for v in row.values()):
-        return None
-    return [(all(v["ok"] is not False for v in row.values()), ", ".join(f"{g}={v['heuristic']}" for g, v in row.items() if v["ok"] is False))
-            for row in rows]
 
 
 def verdict_line(verdicts: list[tuple[bool, str]]) -> str:

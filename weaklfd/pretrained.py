@@ -42,7 +42,7 @@ from weaklfd.images import to_image_tensor
 from weaklfd.model import ModelConfig, WeakLabelNet
 from weaklfd.model.upgrade import is_flat, network_state, upgrade_hparams
 from weaklfd.provenance import FAMILIES, package_version, sha256_file, variant_name
-from weaklfd.schema import IMAGE_SIZE, TaskSchema
+from weaklfd.schema import TaskSchema
 from weaklfd.spec import parse_spec, spec_to_indices
 from weaklfd.trajectories import GeneratedTrajectories
 
@@ -81,6 +81,12 @@ def _version() -> str:
     return package_version("weaklfd", "unknown")
 
 
+DATA_SIZES = ("task", "group_sizes", "group_axes", "trajectory_shape")  # linked from the DataModule
+# what a checkpoint's hyper-parameters may hold: WeakLabelModule's arguments
+MODULE_ARGUMENTS = {"task", "group_sizes", "group_axes", "trajectory_shape", "network", "losses", "lr", "betas", "eps", "weight_decay",
+                    "discriminator_lr", "noise_seed"}
+
+
 def model_config(hparams: dict, where: str = "the file") -> ModelConfig:
     """The network's configuration from a checkpoint's hyper-parameters (or a version-1 export's, both flat
     before the split), checked before anything is built; one PretrainedError line otherwise."""
@@ -89,7 +95,10 @@ def model_config(hparams: dict, where: str = "the file") -> ModelConfig:
             raise ConfigError(f"its hyper-parameters are a {type(hparams).__name__}, not a mapping")
         if is_flat(hparams):
             hparams = upgrade_hparams(hparams, where)
-        data = {k: hparams[k] for k in ("task", "group_sizes", "group_axes", "trajectory_shape") if k in hparams}
+        unknown = sorted(set(hparams) - MODULE_ARGUMENTS - {"_instantiator", "_class_path"})
+        if unknown:
+            raise ConfigError(f"unknown hyper-parameter {unknown[0]!r}")
+        data = {k: hparams[k] for k in DATA_SIZES if k in hparams}
         return ModelConfig.build(hparams.get("network"), **data)
     except (ConfigError, TypeError, ValueError) as err:
         raise PretrainedError(f"{where} does not describe a weaklfd model: {_one_line(err)}") from None
@@ -362,8 +371,11 @@ class WeakLabelModel(
         if version == 1:  # flat hyper-parameters and the training heads, from before the network was split out
             net = _network(model_config(config.get("hyper_parameters"), source or "the export"), network_state(state), source or "the export")
         else:
-            net = _network(model_config({**(config.get("model") or {}), "network": _architecture(config.get("model"))},
-                                        source or "the export"), state, source or "the export")
+            model = config.get("model")
+            if not isinstance(model, dict):
+                raise PretrainedError(f"{source or 'the export'}: config.json has no model configuration")
+            data = {k: model[k] for k in DATA_SIZES if k in model}
+            net = _network(model_config({**data, "network": _architecture(model)}, source or "the export"), state, source or "the export")
         info = {k: v for k, v in config.items() if k not in ("hyper_parameters", "model")}
         return cls(net, info)
 
@@ -393,9 +405,9 @@ class WeakLabelModel(
         return cls(net, {"variant": variant_name(hparams), **(info or {})})
 
 
-def _architecture(model: dict | None) -> dict:
+def _architecture(model: dict) -> dict:
     """The architecture part of a version-2 config's ``model`` (the rest are the data's sizes)."""
-    return {k: v for k, v in (model or {}).items() if k not in ("task", "group_sizes", "group_axes", "trajectory_shape")}
+    return {k: v for k, v in model.items() if k not in DATA_SIZES}
 
 
 def load_model(source: str | Path, task: str | None = None) -> WeakLabelModel:

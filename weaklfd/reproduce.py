@@ -35,7 +35,7 @@ from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import changed_draws
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
-from weaklfd.provenance import PAPER_NAMES, VARIANTS, sha256_file
+from weaklfd.provenance import VARIANTS, sha256_file
 
 RECIPE_FOLDERS = {"dabbing": ".", "pouring": "pouring"}  # recipes/<folder>/<variant>.yaml
 

@@ -129,6 +129,15 @@ class GeneratedTrajectories:
         judged = [all(oks) for oks in rows if oks]
         return sum(judged) / len(judged) if judged else None
 
+    def matches(self) -> list[tuple[bool, str]] | None:
+        """Per trajectory: whether the heuristics find every specified group they can judge as specified, and the
+        mismatching groups ("speed=slow, force=soft"); None where they can judge none (no landmark, or no label)."""
+        rows = self.verdicts()
+        if not rows or all(v["ok"] is None for row in rows for v in row.values()):
+            return None
+        return [(all(v["ok"] is not False for v in row.values()), ", ".join(f"{g}={v['heuristic']}" for g, v in row.items() if v["ok"] is False))
+                for row in rows]
+
     def unjudged(self) -> list[str]:
         """Specified groups the heuristics cannot judge on this scene (its object was not found)."""
         rows = self.verdicts()
@@ -139,7 +148,7 @@ class GeneratedTrajectories:
         """The JSON record: what ``weaklfd generate`` writes, plus each trajectory's verdict."""
         time_s = self.time_from_start
         verdicts = self.verdicts()
-        judged = [[v["ok"] for v in row.values() if v["ok"] is not None] for row in verdicts]
+        matches = self.matches()
         return {
             "task": self.task,
             "spec": self.spec,
@@ -149,7 +158,8 @@ class GeneratedTrajectories:
             "spread": self.spread,
             "emphasis": self.emphasis,
             "rate_hz": self.rate_hz,
-            "heuristics": {"matched": sum(all(oks) for oks in judged if oks), "of": sum(bool(oks) for oks in judged)},
+            **({"heuristics": {"matched": sum(ok for ok, _ in matches), "of": len(matches), "mismatches": [n for _, n in matches]}}
+               if matches is not None else {}),
             "joint_names": list(JOINT_NAMES),
             "units": {"positions": "rad", "efforts": "N m", "time_from_start": "s"},
             "trajectories": [
@@ -192,11 +202,12 @@ class GeneratedTrajectories:
 
         from weaklfd.plots import plot_trajectories
 
+        marks = self.matches()
         if path is not None:
-            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=path)
+            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=path, verdicts=marks)
             with Image.open(out) as im:
                 return im.copy()
         with tempfile.TemporaryDirectory() as tmp:
-            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=Path(tmp) / "t.png")
+            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=Path(tmp) / "t.png", verdicts=marks)
             data = io.BytesIO(out.read_bytes())
         return Image.open(data)

@@ -270,7 +270,7 @@ CASES = {
     "generate-ckpt-truncated": (lambda c: c.generate(ckpt=c.truncated_ckpt()), "corrupt"),
     "generate-ckpt-pickle-payload": (lambda c: c.generate(ckpt=c.evil_ckpt()), "corrupt or not a PyTorch checkpoint"),
     "generate-ckpt-hparam-type": (
-        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"].update(latent_dim="eight"))), "does not fit the model"),
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"]["network"].update(latent_dim="eight"))), "latent_dim must be an integer"),
     "generate-ckpt-unknown-hparam": (
         lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"].update(colour=3))), "unknown hyper-parameter 'colour'"),
     "generate-ckpt-foreign": (lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k.pop("hyper_parameters"))), "not a weaklfd model"),
@@ -286,7 +286,7 @@ CASES = {
     "fit-ckpt-truncated": (lambda c: c.fit("--ckpt_path", str(c.truncated_ckpt())), "corrupt"),
     "fit-ckpt-pickle-payload": (lambda c: c.fit("--ckpt_path", str(c.evil_ckpt())), "corrupt or not a PyTorch checkpoint"),
     "fit-ckpt-hparam-type": (
-        lambda c: c.fit("--ckpt_path", str(c.tampered_ckpt(lambda k: k["hyper_parameters"].update(latent_dim="eight")))),
+        lambda c: c.fit("--ckpt_path", str(c.tampered_ckpt(lambda k: k["hyper_parameters"]["network"].update(latent_dim="eight")))),
         "hyper-parameters do not fit the model"),
     "fit-run-folder-in-use": (_locked, "is in use by another process"),
     "fit-bad-trainer-value": (lambda c: c.fit("--trainer.max_epochs", "many"), "max_epochs"),

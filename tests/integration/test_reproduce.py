@@ -19,12 +19,13 @@ VARIANTS = ["vae_weak", "vae"]
 
 @pytest.fixture(scope="module")
 def recipes(tmp_path_factory):
-    """The smoke recipe as vae_weak.yaml, and with gamma 0 (no label loss) as vae.yaml."""
+    """The smoke recipe as vae_weak.yaml, and without its WeakLabels term as vae.yaml."""
     folder = tmp_path_factory.mktemp("recipes")
     text = (RECIPES / "smoke.yaml").read_text()
-    assert "  gamma: 10.0\n" in text
+    weak = "    - class_path: weaklfd.losses.WeakLabels  # gamma\n      init_args: {weight: 10.0}\n"
+    assert weak in text
     (folder / "vae_weak.yaml").write_text(text)
-    (folder / "vae.yaml").write_text(text.replace("  gamma: 10.0\n", "  gamma: 0.0\n"))
+    (folder / "vae.yaml").write_text(text.replace(weak, ""))
     return folder
 
 

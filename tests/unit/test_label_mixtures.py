@@ -108,8 +108,8 @@ def test_the_label_gaussian_callback_stores_each_demonstration_s_code_and_labels
     demos = DemoDataset(torch.randint(0, 255, (n, 3, 128, 128), dtype=torch.uint8), torch.rand(n, 240, 14) * 2 - 1, labels,
                         torch.full((n,), 240), torch.arange(n))
     LabelGaussianCallback(samples=4).fit(module, demos)
-    assert module.demo_codes.shape == (n, 8) and torch.equal(module.demo_labels, labels)
-    out = module.generate(torch.rand(3, 128, 128), {2: 1, 3: 0}, n=5, sampler="mixture")
+    assert module.net.demo_codes.shape == (n, 8) and torch.equal(module.net.demo_labels, labels)
+    out = module.net.generate(torch.rand(3, 128, 128), {2: 1, 3: 0}, n=5, sampler="mixture")
     assert out["c"].shape == (5, 8) and out["positions"].shape == (5, 240, 7)
 
 

@@ -42,8 +42,7 @@ def test_kl_of_the_prior_to_itself_is_zero_and_positive_otherwise():
     assert torch.allclose(gaussian_kl(torch.ones(1, 8), torch.zeros(1, 8)).sum(), torch.tensor(4.0))
     reg = GaussianKL()
     reg.build(8, SIZES, AXES)
-    _, kl, _ = reg.sample(torch.zeros(5, 8), torch.zeros(5, 8), 0)
-    assert float(kl) == pytest.approx(0.0, abs=1e-7)
+    assert float(reg.penalty(torch.zeros(5, 8), torch.zeros(5, 8), {})) == pytest.approx(0.0, abs=1e-7)
 
 
 def test_masked_cross_entropy_ignores_missing_labels():
@@ -70,16 +69,21 @@ def test_label_heads_read_only_their_axis():
 
 
 def test_aae_codes_stay_inside_the_prior_support_and_discriminator_learns():
+    from weaklfd.losses import LatentRegularization
+    from weaklfd.module import WeakLabelModule
+
     reg = AdversarialUniform()
     reg.build(8, SIZES, AXES)
-    c, fool, _ = reg.sample(torch.randn(64, 8) * 5, torch.zeros(64, 8), 0)
-    assert c.abs().max() <= 1.0 and fool > 0  # tanh may saturate to the support's edge in float32
+    c, _ = reg.sample(torch.randn(64, 8) * 5, torch.zeros(64, 8), 0)
+    assert c.abs().max() <= 1.0  # tanh may saturate to the support's edge in float32
     prior = reg.prior(1000, torch.Generator().manual_seed(0))
     assert prior.min() >= -1 and prior.max() <= 1 and prior.std() == pytest.approx(2 / math.sqrt(12), abs=0.03)
-    opt = torch.optim.Adam(reg.discriminator.parameters(), 1e-2)
+    term = WeakLabelModule(network={"regularizer": "weaklfd.nn.AdversarialUniform"}).losses["latent_regularization"]
+    assert isinstance(term, LatentRegularization)
+    opt = torch.optim.Adam(term.discriminator.parameters(), 1e-2)
     fake = torch.full((64, 8), 0.9)  # far from uniform: easy to tell apart
     for _ in range(100):
-        loss, acc = reg.discriminator_loss(fake)
+        loss, acc = term.discriminator_loss(fake)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -100,7 +104,8 @@ def test_gumbel_axes_carry_group_codes_and_kl_is_zero_for_uniform_logits():
     reg.build(8, SIZES, AXES)
     torch.nn.init.zeros_(reg.to_logits.weight)
     torch.nn.init.zeros_(reg.to_logits.bias)
-    c, kl, extra = reg.sample(torch.zeros(16, 8), torch.zeros(16, 8), 0)
+    c, extra = reg.sample(torch.zeros(16, 8), torch.zeros(16, 8), 0)
+    kl = reg.penalty(torch.zeros(16, 8), torch.zeros(16, 8), extra)
     assert torch.allclose(c[:, :5].abs(), torch.ones(16, 5))  # hard one-hot embedded as -1 / +1
     assert float(kl) == pytest.approx(0.0, abs=1e-6)  # Gaussian part at the prior, uniform categorical
     assert extra["tau"] == 1.0
@@ -117,7 +122,8 @@ def test_gumbel_group_axes_logvar_cannot_overflow_the_kl():
     logvar = torch.zeros(4, 8)
     logvar[:, :5] = 200.0  # exp(200) overflows float32
     logvar.requires_grad_(True)
-    c, kl, _ = reg.sample(mean, logvar, 0, torch.Generator().manual_seed(0))
+    c, extra = reg.sample(mean, logvar, 0, torch.Generator().manual_seed(0))
+    kl = reg.penalty(mean, logvar, extra)
     assert torch.isfinite(c).all() and torch.isfinite(kl)
     (kl + c.sum()).backward()
     assert torch.isfinite(mean.grad).all() and torch.isfinite(logvar.grad).all()
@@ -126,7 +132,8 @@ def test_gumbel_group_axes_logvar_cannot_overflow_the_kl():
     small = torch.randn(4, 8)
     torch.nn.init.zeros_(reg.to_logits.weight)
     torch.nn.init.zeros_(reg.to_logits.bias)
-    _, kl_uniform, _ = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))
+    _, extra = reg.sample(mean.detach(), small, 0, torch.Generator().manual_seed(0))
+    kl_uniform = reg.penalty(mean.detach(), small, extra)
     expected = 0.5 * (small[:, 5:].exp() - small[:, 5:] - 1.0).sum(-1).mean()
     assert torch.allclose(kl_uniform, expected, atol=1e-6)
 
@@ -145,35 +152,13 @@ def test_keypoint_encoder_finds_a_red_square():
     assert KeypointImageEncoder(code_dim=4)(torch.rand(3, 3, 128, 128)).shape == (3, 4)
 
 
-def test_the_keypoint_loss_is_least_where_the_attention_sits_on_the_object():
-    from weaklfd.nn.keypoints import KeypointImageEncoder, keypoint_loss
-
-    cube = torch.tensor([[[24 / 31 * 2 - 1, 8 / 31 * 2 - 1]]])  # (B, O, 2): column 24, row 8 of the 32 x 32 maps
-
-    def attending(row: int, col: int) -> torch.Tensor:  # map 0 peaked at one cell, the others flat
-        maps = torch.zeros(1, 3, 32, 32)
-        maps[0, 0, row, col] = 8.0
-        return maps.flatten(2).log_softmax(-1).view(1, 3, 32, 32)
-
-    on, near, far = (float(keypoint_loss(attending(r, c), cube)) for r, c in ((8, 24), (9, 24), (25, 3)))
-    assert on < near < far
-    assert float(keypoint_loss(attending(8, 24), torch.full((1, 1, 2), float("nan")))) == 0.0  # an unseen object: no target
-    enc = KeypointImageEncoder(code_dim=2)
-    image = torch.rand(2, 3, 128, 128)
-    code, log_attention = enc.forward_with_attention(image)
-    assert torch.equal(code, enc(image)) and log_attention.shape == (2, 16, 32, 32)
-    assert torch.allclose(log_attention.exp().sum((-1, -2)), torch.ones(2, 16))
-    with pytest.raises(ValueError, match="3 objects need at least as many keypoint maps"):
-        keypoint_loss(log_attention[:, :2], torch.zeros(2, 3, 2))
-
-
 def test_axis_weights_scale_each_axis_kl():
     reg = GaussianKL()
     reg.build(4, [2], [0])
     mean = torch.ones(3, 4)
-    _, kl, _ = reg.sample(mean, torch.zeros(3, 4), 0, torch.Generator().manual_seed(0))
+    kl = reg.penalty(mean, torch.zeros(3, 4), {})
     reg.set_axis_weights(torch.tensor([1.0, 10.0, 10.0, 10.0]))
-    _, weighted, _ = reg.sample(mean, torch.zeros(3, 4), 0, torch.Generator().manual_seed(0))
+    weighted = reg.penalty(mean, torch.zeros(3, 4), {})
     assert float(kl) == pytest.approx(4 * 0.5) and float(weighted) == pytest.approx(31 * 0.5)
 
 

@@ -187,8 +187,8 @@ def _edit_config(folder, edit):
         ("not_ours", "is not a weaklfd export"),
         ("no_weights", "has no model.safetensors"),
         ("corrupt_weights", "is not a readable safetensors file"),
-        ("foreign_regularizer", "not one of weaklfd.nn"),
-        ("wrong_shape", "does not fit its config"),
+        ("foreign_regularizer", "unknown regularizer 'os.system'"),
+        ("wrong_shape", "do not fit its config"),
         ("newer_format", "export format 99"),
     ],
 )
@@ -261,7 +261,7 @@ def test_a_tampered_safetensors_header_cannot_run_code(export32, tmp_path):
         WeakLabelModel.from_pretrained(bad)
     # and a well-formed file with other tensors is refused by the strict load
     save_file({"x": torch.zeros(2)}, str(bad / "model.safetensors"))
-    with pytest.raises(PretrainedError, match="does not fit its config"):
+    with pytest.raises(PretrainedError, match="do not fit its config"):
         WeakLabelModel.from_pretrained(bad)
 
 

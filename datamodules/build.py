@@ -34,7 +34,10 @@ from datamodules.card import SplitSummary, render_card
 from datamodules.staging import clean_stale
 from datamodules.validate import CARD_FILE, JOINT_COLUMNS, STATS_FILE, validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError, WeakLFDError
-from weaklfd.schema import JOINT_NAMES, T_STEPS, TaskSchema, task_schema
+from weaklfd.robot.metadata import write_metadata
+from weaklfd.schema import JOINT_NAMES, T_STEPS, VARIABILITIES, TaskSchema, task_schema
+from weaklfd.sim.demonstrations import check_demos_per_label, recording_metadata
+from weaklfd.sim.labels import check_cooccurrence
 
 SPLITS = ("train", "test")
 SimulateFn = Callable[..., Mapping[str, Mapping[str, Sequence]]]
@@ -105,8 +108,6 @@ def write_folder(
         metadata_by_task: task -> the ``robot.json`` content (:mod:`weaklfd.robot.metadata`), written
             beside ``stats.json``; a task without one gets no file.
     """
-    from weaklfd.robot.metadata import write_metadata
-
     metadata_by_task = metadata_by_task or {}
     summaries: dict[str, dict[str, SplitSummary]] = {}
     for task, splits in splits_by_task.items():
@@ -242,18 +243,14 @@ def build_dataset(
             task_schema(task)
         except ValueError as err:
             raise DatasetError(str(err)) from None
-    from weaklfd.schema import VARIABILITIES
 
     if variability not in VARIABILITIES:
         raise DatasetError(f"unknown variability {variability!r}; choices are: {', '.join(VARIABILITIES)}")
     if demos_per_label is not None:
-        from weaklfd.sim.demonstrations import check_demos_per_label
-
         try:
             check_demos_per_label(demos_per_label)
         except ValueError as err:
             raise DatasetError(str(err)) from None
-    from weaklfd.sim.labels import check_cooccurrence
 
     try:
         check_cooccurrence(cooccurrence)
@@ -271,7 +268,6 @@ def build_dataset(
                 simulate_fn = functools.partial(simulate_fn, cooccurrence=cooccurrence)
     elif demos_per_label is not None or cooccurrence != "random":
         raise DatasetError("demos_per_label and cooccurrence are passed to the default simulator only; give them to your simulate_fn")
-    from weaklfd.sim.demonstrations import recording_metadata
 
     metadata = {task: recording_metadata(task, variability, cooccurrence) for task in tasks}
     if demos_per_label is not None:

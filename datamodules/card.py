@@ -21,7 +21,7 @@ from huggingface_hub import DatasetCardData
 
 from weaklfd.metrics.heuristics import DabbingThresholds, PouringThresholds
 from weaklfd.provenance import package_version
-from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
+from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, METADATA_FILE, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
 
 TEMPLATE = Path(__file__).parent / "templates" / "dataset_card.md"
 DEFAULT_CONFIG = "dabbing"
@@ -247,8 +247,6 @@ def render_card(
 
 def sensors_section(metadata_by_task: Mapping[str, Mapping[str, Any]]) -> str:
     """Markdown: the recording setup of each task, from its ``robot.json``."""
-    from weaklfd.schema import METADATA_FILE
-
     if not metadata_by_task:
         return f"No `{METADATA_FILE}` was written for this folder."
     rows = ["| config | rate (Hz) | torso lift (m) | head pan / tilt (rad) | image | fx, fy, cx, cy (px) | table z (m) |",

@@ -17,10 +17,11 @@ from pathlib import Path
 import datasets
 import lightning as L
 import torch
-from huggingface_hub import DatasetCard
+from huggingface_hub import DatasetCard, hf_hub_download
 from torch import Tensor
 from torch.utils.data import DataLoader
 
+from datamodules.build import build_dataset
 from datamodules.demos import DemoDataset, decode_split, split_by_demo
 from datamodules.normalization import ChannelNormalizer
 from datamodules.scene_transforms import PAN_CHANNEL, PanRotation
@@ -196,8 +197,6 @@ class WeakLabelDataModule(L.LightningDataModule):
         """Build a missing local folder (all tasks, so one folder serves both configs)."""
         local = self._local()
         if local is not None and not local.exists():
-            from datamodules.build import build_dataset  # lazy: simulation imports are heavy
-
             build_dataset(local, seed=self.hparams.build_seed)
 
     def validate(self) -> None:
@@ -226,8 +225,6 @@ class WeakLabelDataModule(L.LightningDataModule):
         """``<task>/<name>`` of the dataset: in the local folder, or downloaded from the Hub."""
         task, local = self.hparams.task, self._local()
         if local is None:
-            from huggingface_hub import hf_hub_download
-
             try:
                 return Path(hf_hub_download(self.hparams.path, f"{task}/{name}", repo_type="dataset"))
             except Exception as err:  # offline, unknown repo, no network: huggingface_hub raises many types

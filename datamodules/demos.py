@@ -15,6 +15,7 @@ from torch.utils.data import Dataset
 
 from datamodules.normalization import EFFORTS, POSITIONS, ChannelNormalizer
 from datamodules.transforms import TrajectoryTransform
+from weaklfd.metrics.segmentation import object_centroid, object_color
 from weaklfd.schema import DEMO_ID, IMAGE, IMAGE_SIZE, LABELS, LANDMARKS, LENGTH, N_JOINTS, T_STEPS, TRAJECTORY, TaskSchema
 
 # (image uint8 (3, H, W), trajectory (T, C), landmarks (n, 2), generator) -> the same three, turned or moved
@@ -138,8 +139,6 @@ def _array(ds: datasets.Dataset, column: str, shape: tuple[int, ...], split: str
 def segment_landmarks(images: np.ndarray, schema: TaskSchema) -> Tensor:
     """(N, H, W, 3) uint8 -> (N, n_objects, 2) object centres by colour segmentation (the heuristics'
     landmark, so it exists for imported recordings too), scaled to [-1, 1]; NaN where not found."""
-    from weaklfd.metrics.segmentation import object_centroid, object_color
-
     colors = [object_color(name) for name in schema.objects]
     out = torch.full((len(images), len(colors), 2), float("nan"))
     size = torch.tensor([images.shape[2], images.shape[1]], dtype=torch.float32)  # (W, H)

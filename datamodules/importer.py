@@ -29,6 +29,7 @@ import numpy as np
 from datamodules.build import check_target, staged_folder, write_folder
 from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
+from weaklfd.metrics.segmentation import object_centroid
 from weaklfd.robot.metadata import imported_metadata
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
 
@@ -38,8 +39,6 @@ LocateFn = Callable[[np.ndarray, str], np.ndarray]
 
 
 def _default_locate() -> LocateFn:
-    from weaklfd.metrics.segmentation import object_centroid
-
     return object_centroid
 
 

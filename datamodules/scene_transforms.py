@@ -35,6 +35,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from weaklfd.robot.metadata import arm_from_metadata, camera_from_metadata
+
 PAN_CHANNEL = 0  # r_shoulder_pan_joint, the first joint of the chain and the first channel
 PAN_LINK = "r_shoulder_pan_link"
 
@@ -84,8 +86,6 @@ class PanRotation:
     @classmethod
     def from_metadata(cls, meta: dict, pan_span: float, max_angle: float) -> "PanRotation":
         """From a dataset's ``robot.json`` (:func:`weaklfd.robot.metadata.load_metadata`)."""
-        from weaklfd.robot.metadata import arm_from_metadata, camera_from_metadata
-
         arm = arm_from_metadata(meta)
         pan = arm.frame_poses(torch.zeros(len(arm.joint_limits), dtype=arm.dtype), (PAN_LINK,))[PAN_LINK]
         return cls(camera_from_metadata(meta), meta["table_z_m"], (float(pan[0, 3]), float(pan[1, 3])), pan_span, max_angle)

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from datamodules.datamodule import load_local
+from datamodules.validate import validate_dataset_dir
 from weaklfd.schema import TaskSchema, task_schema
+from weaklfd.spec import parse_spec as _parse
 
 
 def parse_spec(text: str, task: str | TaskSchema = "dabbing") -> dict[str, str]:
@@ -20,8 +23,6 @@ def parse_spec(text: str, task: str | TaskSchema = "dabbing") -> dict[str, str]:
         >>> parse_spec("pour partially into the blue cup", "pouring")
         {'cup': 'blue_cup', 'amount': 'partially'}
     """
-    from weaklfd.spec import parse_spec as _parse
-
     return _parse(text, task if isinstance(task, TaskSchema) else task_schema(task))
 
 
@@ -33,8 +34,5 @@ def load_dataset_folder(path: str | Path = "weak-label-lfd", task: str = "dabbin
         task: its config: ``dabbing`` or ``pouring``.
         split: ``train`` or ``test``; every split (a DatasetDict) if None.
     """
-    from datamodules.datamodule import load_local
-    from datamodules.validate import validate_dataset_dir
-
     validate_dataset_dir(path, task)
     return load_local(path, task, split=split)

@@ -18,6 +18,17 @@ from pathlib import Path
 
 import lightning as L
 import torch
+import yaml
+from torch.profiler import ProfilerActivity, profile
+
+from datamodules import WeakLabelDataModule
+from datamodules.build import build_dataset
+from weaklfd.callbacks import LabelGaussianCallback
+from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler, single_label_scores
+from weaklfd.module import WeakLabelModule
+from weaklfd.pretrained import load_model
+from weaklfd.robot.fast_fk import SerialArmKinematics
+from weaklfd.robot.kinematics import PR2Arm
 
 
 class _StepTimer(L.Callback):
@@ -60,9 +71,6 @@ def _plain_steps(module, loader, steps: int, warmup: int) -> float:
 def _module_and_loader(data: str, task: str, batches: int = 0, **model):
     """A freshly initialised model (seed 0; ``model``: its arguments, default the paper's VAE-weak)
     and the fitted DataModule; ValueError if the train loader has fewer than ``batches`` batches."""
-    from datamodules import WeakLabelDataModule
-    from weaklfd.module import WeakLabelModule
-
     dm = WeakLabelDataModule(path=data, task=task)
     dm.prepare_data()
     dm.setup("fit")
@@ -148,7 +156,6 @@ def bench_speedups(
     """
     kwargs = {}
     if recipe is not None:  # its model: section (the regulariser as its class_path dict, which the module takes)
-        import yaml
 
         kwargs = dict((yaml.safe_load(Path(recipe).read_text(encoding="utf-8")) or {}).get("model") or {})
     base, dm = _module_and_loader(data, task, warmup + steps, **kwargs)
@@ -172,8 +179,6 @@ def bench_speedups(
 
 def bench_build(repeats: int = 3, seed: int = 0) -> dict:
     """Median seconds of ``build_dataset`` for both tasks (simulate, render, validate, write)."""
-    from datamodules.build import build_dataset
-
     runs = []
     for k in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
@@ -221,7 +226,6 @@ def profile_train_step(data: str = "weak-label-lfd", task: str = "dabbing", step
     module.net.regularizer.sample = timed_sample
     totals = {"data": 0.0, "losses": 0.0, "backward": 0.0, "optimizer": 0.0, "step": 0.0}
     loader = iter(dm.train_dataloader())
-    from torch.profiler import ProfilerActivity, profile
 
     prof = profile(activities=[ProfilerActivity.CPU])
     for k in range(warmup + steps):
@@ -264,21 +268,13 @@ def bench_eval(
     codes is used: the cost does not depend on the weights. Also times the project's tool FK against
     pytorch-kinematics' ``forward_kinematics`` on the same joint batch (``fk_batch`` poses).
     """
-    from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler, single_label_scores
-    from weaklfd.robot.fast_fk import SerialArmKinematics
-    from weaklfd.robot.kinematics import PR2Arm
-
     if ckpt is None:
-        from weaklfd.callbacks import LabelGaussianCallback
-
         trained, dm = _module_and_loader(data, "dabbing")
         trained.net.channel_min.copy_(dm.normalizer.minimum)
         trained.net.channel_max.copy_(dm.normalizer.maximum)
         LabelGaussianCallback(samples=2).fit(trained, dm.train_set)
         module = trained.net.eval()
     else:
-        from weaklfd.pretrained import load_model
-
         module = load_model(ckpt).net
     schema = module.schema
     labeler = make_labeler(module)

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import lightning as L
+import numpy as np
 import torch
 
 from weaklfd.conditioning import fit_label_gaussians
+from weaklfd.evaluation import make_labeler
+from weaklfd.metrics.segmentation import object_centroids
 
 
 class LabelGaussianCallback(L.Callback):
@@ -103,11 +106,6 @@ class GenerationAccuracyCallback(L.Callback):
     @torch.no_grad()
     def accuracy(self, module, images: torch.Tensor) -> dict[str, float]:
         """{label: heuristic accuracy} of ``num`` trajectories per image (uint8 (S, 3, H, W)) and label."""
-        import numpy as np
-
-        from weaklfd.evaluation import make_labeler
-        from weaklfd.metrics.segmentation import object_centroids
-
         if self._labeler is None:
             self._labeler = make_labeler(module.net)
         labeler, schema = self._labeler, module.schema

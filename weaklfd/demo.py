@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from weaklfd.errors import WeakLFDError
-from weaklfd.pretrained import EXAMPLES_DIR, WeakLabelModel
+from weaklfd.images import read_scene_image
+from weaklfd.pretrained import EXAMPLES_DIR, WeakLabelModel, scene_images
 from weaklfd.spec import vocabulary
 
 MAX_SAMPLES = 20
@@ -47,9 +48,6 @@ class DemoSession:
     def from_folder(cls, model: str | Path, data: str | Path | None = None, out_dir: str | Path | None = None) -> "DemoSession":
         """Load a model (export folder or Hub repo id) and collect its example scenes: the export's
         ``examples/*.png`` and, if ``data`` is given, the test scenes of that dataset folder."""
-        from weaklfd.images import read_scene_image
-        from weaklfd.pretrained import scene_images
-
         loaded = WeakLabelModel.from_pretrained(model)
         scenes: dict[str, np.ndarray] = {}
         examples = Path(model) / EXAMPLES_DIR

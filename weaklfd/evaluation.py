@@ -30,6 +30,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from datamodules.datamodule import load_local
+from weaklfd.atomic import atomic_path
 from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread
 from weaklfd.errors import WeakLFDError
@@ -38,6 +40,7 @@ from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.disentanglement import disentanglement_scores
 from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroids
+from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
 from weaklfd.provenance import data_fingerprint, environment, sha256_file, variant_name
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import COMPOSED_GROUPS, N_JOINTS, SIM_PREFIX, TaskSchema
@@ -67,8 +70,6 @@ class Demos:
 
 def load_demos(data: str | Path, schema: TaskSchema, split: str, channel_min: torch.Tensor, channel_max: torch.Tensor) -> Demos:
     """One split of a local dataset folder, normalised with a model's channel ranges."""
-    from datamodules.datamodule import load_local
-
     if not Path(data).is_dir():
         raise EvaluationError(f"dataset folder {data} does not exist")
     rows = load_local(data, schema.task, split=split).with_format("numpy")[:]
@@ -313,8 +314,6 @@ def _model_and_source(path: str | Path, recipe: str | None) -> tuple:
     """The network to evaluate and metrics.json's ``model`` entry, from a Lightning checkpoint (its bytes read
     once, then used) or an export folder (``weaklfd export``: the entry names the checkpoint the export was made
     from, so a card can check that it describes that export)."""
-    from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
-
     if Path(path).is_dir():
         model = WeakLabelModel.from_pretrained(path)
         source = model.info.get("source") or {}
@@ -440,8 +439,6 @@ def strict(value):
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Write a file through ``write(tmp)`` into a temporary name beside it, then rename: a failure or
     a kill leaves the old file (or none), never a half-written one."""
-    from weaklfd.atomic import atomic_path
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+from io import BytesIO
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +17,13 @@ import torch
 from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from PIL import Image
 
 from weaklfd.conditioning import draws_note
-from weaklfd.evaluation import write_atomic
+from weaklfd.evaluation import held_out_scenes, load_demos, write_atomic
 from weaklfd.plots import TIME_CMAP, project_tool_path
+from weaklfd.pretrained import load_model
+from weaklfd.provenance import PAPER_NAMES
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import PR2Arm
 
@@ -33,10 +37,6 @@ PALETTE_COLORS = 256  # figures are stored as palette PNGs: the scene photograph
 
 def _save(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
     """Render to a 256-colour palette PNG (fast octree; a fifth of the RGB size, indistinguishable here)."""
-    from io import BytesIO
-
-    from PIL import Image
-
     buffer = BytesIO()
     fig.savefig(buffer, format="png", dpi=dpi)
     buffer.seek(0)
@@ -57,8 +57,6 @@ def _accuracy_error_bars(mean, std) -> list[np.ndarray]:
 
 
 def _names(variants):
-    from weaklfd.provenance import PAPER_NAMES
-
     return [PAPER_NAMES.get(v, v) for v in variants]
 
 
@@ -208,9 +206,6 @@ def label_gaussians_figure(module, path: str | Path, title: str = "") -> Path:
 def model_figures(ckpt: str | Path, data: str | Path, out_dir: str | Path, seed: int = 0, prefix: str = "", title: str = "") -> list[Path]:
     """The traversal of every aligned axis (2 test scenes; pouring's c0 on all 4) and the label
     Gaussians of one checkpoint, into ``out_dir``."""
-    from weaklfd.evaluation import held_out_scenes, load_demos
-    from weaklfd.pretrained import load_model
-
     module = load_model(ckpt).net
     schema = module.schema
     demos = load_demos(data, schema, "test", module.channel_min, module.channel_max)
@@ -228,8 +223,6 @@ def model_figures(ckpt: str | Path, data: str | Path, out_dir: str | Path, seed:
 def study_figures(task: str, summary: dict, runs_by_variant: dict, data: str | Path, out_dir: str | Path) -> list[Path]:
     """The study's charts, and each variant's traversals and label Gaussians (its first seed that has a
     checkpoint: a recorded run of a fresh clone has none)."""
-    from weaklfd.provenance import PAPER_NAMES
-
     out_dir = Path(out_dir)
     paths = [composition_chart(summary, out_dir / "composition.png"), single_label_chart(summary, out_dir / "single_labels.png")]
     for variant, runs in runs_by_variant.items():

@@ -11,6 +11,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import huggingface_hub
+from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
+
 from datamodules.validate import validate_dataset_dir
 from weaklfd.errors import WeakLFDError
 
@@ -37,8 +40,6 @@ def _transport_errors() -> tuple[type[BaseException], ...]:
 def hub_errors(action: str, repo_id: str, secret: str | None = None) -> Iterator[None]:
     """Every Hub failure inside the block as one WeakLFDError line (``action``: "pushing",
     "publishing"), with ``secret`` (a token) blanked from the messages should a library echo it."""
-    from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
-
     def text(err: BaseException) -> str:
         line = _one_line(err)
         return line.replace(secret, "***") if secret else line
@@ -75,8 +76,6 @@ def push_dataset(path: str | Path, repo_id: str, token: str | None = None, priva
         DatasetError: the folder is not a valid dataset folder (nothing is uploaded).
         WeakLFDError: no token, no network / offline mode, or the Hub refused a request.
     """
-    import huggingface_hub
-
     validate_dataset_dir(path)
     token = token or huggingface_hub.get_token()
     if not token:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import cv2
 import numpy as np
 import torch
 
@@ -17,8 +18,6 @@ class ImageError(WeakLFDError, ValueError):
 
 def read_scene_image(path: str | Path) -> np.ndarray:
     """(128, 128, 3) uint8 RGB from an image file; ImageError otherwise."""
-    import cv2
-
     path = Path(path)
     if not path.is_file():
         raise ImageError(f"scene image {path} does not exist")

@@ -23,11 +23,13 @@ import math
 from pathlib import Path
 from typing import Any
 
+import yaml
 from huggingface_hub import EvalResult, ModelCard, ModelCardData
 
 from weaklfd.atomic import atomic_path
 from weaklfd.conditioning import PAPER_DRAWS
 from weaklfd.errors import WeakLFDError
+from weaklfd.model.upgrade import is_flat, upgrade_hparams
 from weaklfd.pretrained import CONFIG_FILE, OPENREVIEW_URL, PAPER_URL, RECIPE_FILE, WeakLabelModel, _version
 from weaklfd.spec import vocabulary
 
@@ -216,10 +218,6 @@ TERM_TEXT = {
 
 def recipe_losses(model_dir: Path) -> list[dict] | None:
     """The loss terms of the export's recipe (``recipe.yaml``; a flat recipe of before the split is mapped), or None."""
-    import yaml
-
-    from weaklfd.model.upgrade import is_flat, upgrade_hparams
-
     path = model_dir / RECIPE_FILE
     try:
         model = (yaml.safe_load(path.read_text(encoding="utf-8")) or {}).get("model") or {}

@@ -33,11 +33,22 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import cv2
+import datasets
 import numpy as np
 import torch
+import yaml
 from huggingface_hub import ModelHubMixin, hf_hub_download
+from huggingface_hub.errors import HfHubHTTPError, HFValidationError
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save_file
 
+from datamodules.datamodule import load_local
+from datamodules.validate import validate_dataset_dir
+from weaklfd.checkpoint import read_checkpoint
+from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 from weaklfd.errors import ConfigError, WeakLFDError
+from weaklfd.hub import _one_line, _transport_errors
 from weaklfd.images import to_image_tensor
 from weaklfd.model import ModelConfig, WeakLabelNet
 from weaklfd.model.upgrade import is_flat, network_state, upgrade_hparams
@@ -112,10 +123,6 @@ def _network(config: ModelConfig, state: dict, where: str) -> WeakLabelNet:
     except RuntimeError as err:
         raise PretrainedError(f"the weights of {where} do not fit its config: {_one_line(err)}") from None
     return net.eval()
-
-
-def _one_line(err: BaseException, limit: int = 200) -> str:
-    return " ".join(str(err).split())[:limit] or type(err).__name__
 
 
 def schema_record(schema: TaskSchema) -> dict:
@@ -210,8 +217,6 @@ class WeakLabelModel(
             emphasis: how far each specified label is pushed along its concept axis away from its
                 group's other labels: 1 the paper's sampling, 1.5 half as far again.
         """
-        from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
-
         sampler = resolve_sampler(sampler)
         spread = check_spread(spread)
         emphasis = check_emphasis(emphasis)
@@ -276,8 +281,6 @@ class WeakLabelModel(
         return out
 
     def _save_pretrained(self, save_directory: Path) -> None:
-        from safetensors.torch import save_file
-
         dtype = getattr(self, "_save_dtype", "float32")
         save_file(self.state_tensors(dtype), str(save_directory / WEIGHTS_FILE), metadata={"format": "pt", "weaklfd": FORMAT})
         _default_mode(save_directory / WEIGHTS_FILE)  # safetensors writes its file 0600
@@ -315,10 +318,6 @@ class WeakLabelModel(
             PretrainedError: a missing or incomplete folder, a repo that cannot be reached or is
                 not a weaklfd model (one line).
         """
-        from huggingface_hub.errors import HfHubHTTPError, HFValidationError
-
-        from weaklfd.hub import _one_line, _transport_errors
-
         name = str(pretrained_model_name_or_path)
         if not os.path.isdir(name):
             if os.path.exists(name):
@@ -354,9 +353,6 @@ class WeakLabelModel(
     @classmethod
     def from_files(cls, config: dict, weights: str | Path, source: str = "") -> "WeakLabelModel":
         """Build the model from a parsed ``config.json`` and a ``model.safetensors`` file."""
-        from safetensors import SafetensorError
-        from safetensors.torch import load_file
-
         if not isinstance(config, dict) or config.get("format") != FORMAT:
             raise PretrainedError(f"{source or 'the config'} is not a weaklfd export (config.json has no format {FORMAT!r})")
         if int(config.get("format_version", 0)) > FORMAT_VERSION:
@@ -392,8 +388,6 @@ class WeakLabelModel(
             info: metadata for ``config.json`` (see :func:`export_info`).
             task: when given, the task the checkpoint must have been trained on.
         """
-        from weaklfd.checkpoint import read_checkpoint
-
         raw = ckpt if isinstance(ckpt, dict) else read_checkpoint(ckpt, task)
         where = f"checkpoint {ckpt}" if not isinstance(ckpt, dict) else "the checkpoint"
         hparams, state = raw["hyper_parameters"], raw["state_dict"]
@@ -426,16 +420,12 @@ def load_model(source: str | Path, task: str | None = None) -> WeakLabelModel:
 def export_info(ckpt: str | Path, raw: dict | None = None) -> tuple[dict, Path | None]:
     """Provenance of a checkpoint for ``config.json`` (sha256, epoch, step, recipe, data card), and
     the resolved recipe (``config.yaml`` of its run folder) if there is one."""
-    from weaklfd.checkpoint import read_checkpoint
-
     ckpt = Path(ckpt)
     raw = read_checkpoint(ckpt) if raw is None else raw
     run_dir = ckpt.resolve().parent.parent  # runs/<recipe>/<version>/checkpoints/x.ckpt
     recipe_name = None
     resolved = run_dir / "config.yaml"
     if resolved.is_file():
-        import yaml
-
         try:
             cfg = yaml.safe_load(resolved.read_text(encoding="utf-8")) or {}
             recipe_name = ((cfg.get("trainer") or {}).get("logger") or {}).get("init_args", {}).get("name")
@@ -457,11 +447,6 @@ def export_info(ckpt: str | Path, raw: dict | None = None) -> tuple[dict, Path |
 
 def scene_images(data: str | Path, task: str, split: str = "test") -> list[tuple[int, np.ndarray]]:
     """(scene_id, (128, 128, 3) uint8 RGB) of each distinct scene of a dataset folder's split."""
-    import datasets
-
-    from datamodules.datamodule import load_local
-    from datamodules.validate import validate_dataset_dir
-
     validate_dataset_dir(data, task)
     datasets.disable_progress_bars()
     rows = load_local(data, task, split=split).with_format("numpy")
@@ -535,8 +520,6 @@ def export_checkpoint(
     Returns:
         ``path``, ``bytes`` (weights file size), ``dtype`` and, for float16, ``check``.
     """
-    import cv2
-
     if dtype not in DTYPES:
         raise PretrainedError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
     out_dir = Path(out_dir)
@@ -544,7 +527,6 @@ def export_checkpoint(
         raise PretrainedError(f"{out_dir} exists; pass --overwrite to replace it")
     if dtype == "float16" and data is None:
         raise PretrainedError("a float16 export is checked on test scenes: give --data DATASET_FOLDER")
-    from weaklfd.checkpoint import read_checkpoint
 
     raw = read_checkpoint(ckpt)  # the one read of the checkpoint's tensors that the export is made of
     info, recipe = export_info(ckpt, raw)

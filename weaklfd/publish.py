@@ -12,6 +12,9 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import huggingface_hub
+from huggingface_hub import ModelCard
+
 from weaklfd.errors import WeakLFDError
 from weaklfd.hub import _LOGIN_HINT, _one_line, hub_errors
 from weaklfd.pretrained import CONFIG_FILE, WEIGHTS_FILE, WeakLabelModel
@@ -22,8 +25,6 @@ CARD_FILE = "README.md"
 def check_model_folder(model_dir: str | Path, card: str | Path | None = None) -> Path:
     """The card to publish with the folder: ``card`` if given, else the folder's README.md; both
     the model and the card must load."""
-    from huggingface_hub import ModelCard
-
     model_dir = Path(model_dir)
     WeakLabelModel.from_pretrained(model_dir)  # PretrainedError if it is no complete export
     card_path = Path(card) if card is not None else model_dir / CARD_FILE
@@ -57,8 +58,6 @@ def push_model(model_dir: str | Path, repo_id: str, card: str | Path | None = No
         PretrainedError: the folder is not a complete export (nothing is uploaded).
         WeakLFDError: no card, no token, no network / offline mode, or the Hub refused a request.
     """
-    import huggingface_hub
-
     model_dir = Path(model_dir)
     card_path = check_model_folder(model_dir, card)
     token = huggingface_hub.get_token()

@@ -32,10 +32,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import changed_draws
+from weaklfd.conditioning import changed_draws, check_emphasis, check_spread
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
 from weaklfd.provenance import VARIANTS, sha256_file
+from weaklfd.study import write_study
 
 RECIPE_FOLDERS = {"dabbing": ".", "pouring": "pouring"}  # recipes/<folder>/<variant>.yaml
 
@@ -304,9 +305,6 @@ def reproduce(
         spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
         emphasis: how far the evaluation pushes each specified label along its axis (1: the paper).
     """
-    from weaklfd.conditioning import check_emphasis, check_spread
-    from weaklfd.study import write_study
-
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:

@@ -17,6 +17,8 @@ import numpy as np
 
 from weaklfd.conditioning import PAPER_DRAWS, SAMPLERS, changed_draws
 from weaklfd.evaluation import read_metrics, write_atomic, write_json
+from weaklfd.figures import study_figures
+from weaklfd.provenance import PAPER_NAMES, VARIANTS
 from weaklfd.schema import task_schema
 
 DIS_KEYS = ("mig", "sap", "dci_disentanglement", "dci_completeness", "dci_informativeness")
@@ -119,7 +121,6 @@ def _label_table(task: str, variants: dict, paper: dict | None, labels: list[str
 
 
 def PAPER_NAME(variant: str) -> str:  # noqa: N802 - reads as the paper's name of a variant
-    from weaklfd.provenance import PAPER_NAMES
 
     return PAPER_NAMES.get(variant, variant)
 
@@ -298,8 +299,6 @@ def write_study(
     recipes_dir: str | Path | None = None,
 ) -> dict:
     """Pool the finished runs' metrics, write ``out/metrics.json``, ``out/tables.md`` and ``out/figures``."""
-    from weaklfd.provenance import VARIANTS
-
     out = Path(out)
     per_variant: dict[str, list[dict]] = {}
     paths: dict[str, dict[str, str]] = {}
@@ -330,8 +329,6 @@ def write_study(
     if task == "dabbing":
         summary["paper"] = paper_results()
     if figures:
-        from weaklfd.figures import study_figures
-
         by_variant = {v: [r for r in runs if r.variant == v] for v in order}
         summary["figures"] = [str(p.relative_to(out)) for p in study_figures(task, summary, by_variant, data, out / "figures")]
     seeds = " ".join(str(s) for s in summary["seeds"])

@@ -17,13 +17,17 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from PIL import Image
 
+from weaklfd.atomic import atomic_path
+from weaklfd.conditioning import draws_note
+from weaklfd.metrics import HeuristicLabeler
+from weaklfd.metrics.segmentation import object_centroids
+from weaklfd.plots import plot_trajectories
 from weaklfd.schema import JOINT_NAMES, task_schema
 
 
 def _write_atomic(path: Path, write) -> Path:
-    from weaklfd.atomic import atomic_path
-
     path = Path(path)
     with atomic_path(path) as tmp:
         write(tmp)
@@ -32,8 +36,6 @@ def _write_atomic(path: Path, write) -> Path:
 
 def scene_landmarks(image: np.ndarray, task: str) -> np.ndarray | None:
     """(n_objects, 2) pixel centres of the task's objects by colour segmentation; None if one is not found."""
-    from weaklfd.metrics.segmentation import object_centroids
-
     try:
         return object_centroids(image, task_schema(task).objects)
     except ValueError:  # no pixels of that colour: an uploaded scene without the object
@@ -90,8 +92,6 @@ class GeneratedTrajectories:
     def heuristic_classes(self) -> np.ndarray:
         """(N, G) heuristic class of every group per trajectory (appendix B heuristics); -1 for
         spatial groups when the scene's object cannot be segmented."""
-        from weaklfd.metrics import HeuristicLabeler
-
         schema = task_schema(self.task)
         landmarks = scene_landmarks(self.image, self.task)
         found = landmarks is not None
@@ -190,7 +190,6 @@ class GeneratedTrajectories:
         accuracy = self.accuracy()
         verdict = "" if accuracy is None else f"; heuristics agree for {round(accuracy * len(self))}/{len(self)}"
         labels = ", ".join(f"{g}={l}" for g, l in self.labels.items())
-        from weaklfd.conditioning import draws_note
 
         note = draws_note({"spread": self.spread, "emphasis": self.emphasis})
         return f'{self.task}: "{self.spec}" -> {labels} ({len(self)} samples, seed {self.seed}{note}{verdict})'
@@ -198,10 +197,6 @@ class GeneratedTrajectories:
     def plot(self, path: str | Path | None = None):
         """The scene with the projected tool paths and the joint rows, as a PIL image (shown by a
         notebook); also written as a PNG to ``path`` when one is given."""
-        from PIL import Image
-
-        from weaklfd.plots import plot_trajectories
-
         marks = self.matches()
         if path is not None:
             out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=path, verdicts=marks)

@@ -1,6 +1,4 @@
 import json
-import sys
-import types
 from pathlib import Path
 
 import datasets
@@ -214,10 +212,10 @@ def test_copies_clean_first_augmented_and_fixed(dm, folder):
 
 
 def test_prepare_data_builds_missing_local_folder(tmp_path, monkeypatch):
+    import datamodules.datamodule as dm
+
     calls = []
-    fake = types.ModuleType("datamodules.build")
-    fake.build_dataset = lambda out_dir, seed=0, tasks=("dabbing", "pouring"): calls.append((Path(out_dir), seed))
-    monkeypatch.setitem(sys.modules, "datamodules.build", fake)
+    monkeypatch.setattr(dm, "build_dataset", lambda out_dir, seed=0, tasks=("dabbing", "pouring"): calls.append((Path(out_dir), seed)))
     WeakLabelDataModule(path=str(tmp_path / "new"), build_seed=7).prepare_data()
     assert calls == [(tmp_path / "new", 7)]
     WeakLabelDataModule(path="someone/weak-label-lfd").prepare_data()  # hub id: no build

@@ -12,6 +12,10 @@ import torch
 
 from weaklfd.losses.base import LossTerm, Step
 from weaklfd.nn.losses import dab_landmarks
+from weaklfd.nn.physics import PhysicsEfforts
+from weaklfd.robot.camera import Kinect2Camera
+from weaklfd.robot.fast_fk import SerialArmKinematics
+from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import LANDMARKS, TRAJECTORY
 
 
@@ -44,9 +48,6 @@ class Transport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
-        from weaklfd.robot.camera import Kinect2Camera
-        from weaklfd.robot.fast_fk import SerialArmKinematics
-        from weaklfd.robot.kinematics import PR2Arm
 
         arm = PR2Arm(dtype=torch.float32)  # the dab's pixel as the heuristics find it (the default arm and camera)
         self._geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
@@ -81,7 +82,6 @@ class PressTransport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
-        from weaklfd.nn.physics import PhysicsEfforts
 
         self._physics = PhysicsEfforts()
 

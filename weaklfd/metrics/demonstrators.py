@@ -24,6 +24,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from datamodules.datamodule import load_local
+from weaklfd.metrics import HeuristicLabeler
+from weaklfd.metrics.heuristics import heuristic_geometry
+from weaklfd.robot.metadata import load_metadata
 from weaklfd.schema import COMPOSED_GROUPS, METADATA_FILE, SIM_PREFIX, task_schema
 
 
@@ -44,11 +48,6 @@ def demonstrator_agreement(path: str | Path, task: str, splits: tuple[str, ...] 
         "compositions": {"w1 w2 w3": {share, rows}}}``: ``share`` is the fraction of the demonstrations
         intended as that label (all labels of the composition) that the heuristics judge so.
     """
-    from datamodules.datamodule import load_local
-    from weaklfd.metrics import HeuristicLabeler
-    from weaklfd.metrics.heuristics import heuristic_geometry
-    from weaklfd.robot.metadata import load_metadata
-
     schema = task_schema(task)
     stats = json.loads((Path(path) / task / "stats.json").read_text())["joint_efforts"]
     has_metadata = (Path(path) / task / METADATA_FILE).is_file()  # imported recordings may have none: the defaults

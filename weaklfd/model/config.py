@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any, Union
 
 from weaklfd.errors import ConfigError
+from weaklfd.schema import TASKS
 
 IMAGE_ENCODERS = ("conv", "keypoints")
 # the latent families a config may name: looked up by name, never imported from the config
@@ -122,7 +123,6 @@ class ModelConfig(Architecture):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        from weaklfd.schema import TASKS
 
         if self.task not in TASKS:
             raise ConfigError(f"task must be one of {', '.join(TASKS)}, got {self.task!r}")

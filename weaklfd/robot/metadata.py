@@ -19,6 +19,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from weaklfd.robot.camera import Kinect2Camera
+from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import JOINT_NAMES, METADATA_FILE
 
 FORMAT = "weaklfd-robot-metadata"
@@ -89,7 +91,6 @@ def check_metadata(meta: Any, where: str = "metadata") -> dict[str, Any]:
     names = [j.get("name") for j in meta["joints"]] if isinstance(meta["joints"], list) else None
     if names != list(JOINT_NAMES):
         raise ValueError(f"{where}: joints must be the 7 right-arm joints in order {', '.join(JOINT_NAMES)}")
-    from weaklfd.robot.camera import Kinect2Camera  # validates the camera entry
 
     Kinect2Camera.from_metadata(meta["camera"])
     return meta
@@ -123,15 +124,11 @@ def load_metadata(path: str | Path, task: str | None = None) -> dict[str, Any]:
 
 def camera_from_metadata(meta: dict[str, Any]):
     """The camera the dataset's images were taken with."""
-    from weaklfd.robot.camera import Kinect2Camera
-
     return Kinect2Camera.from_metadata(meta["camera"])
 
 
 def arm_from_metadata(meta: dict[str, Any]):
     """The arm (torso lift) the dataset's trajectories were recorded with."""
-    from weaklfd.robot.kinematics import PR2Arm
-
     return PR2Arm(torso_height=float(meta["torso_lift_m"]))
 
 

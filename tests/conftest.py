@@ -6,9 +6,16 @@ import os
 from pathlib import Path
 
 import pytest
+import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 RECIPES = ROOT / "recipes"
+
+# the default run has one pytest-xdist worker per core (pyproject.toml): one torch thread each, so two workers
+# share two cores instead of spinning against each other, and what a test starts inherits it
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ["OMP_NUM_THREADS"] = "1"
+    torch.set_num_threads(1)
 
 # nothing in the test run may reach a hub
 os.environ.setdefault("HF_HUB_OFFLINE", "1")

@@ -1,4 +1,5 @@
 # lightning.pytorch==2.6.6
+# model: written before the network and its loss terms were split, mapped onto them (weaklfd.model.upgrade)
 seed_everything: 0
 trainer:
   accelerator: auto
@@ -90,38 +91,6 @@ trainer:
   enable_autolog_hparams: true
   model_registry: null
 model:
-  regularizer:
-    class_path: weaklfd.nn.GaussianKL
-  latent_dim: 8
-  image_code_dim: 2
-  trajectory_code_dim: 32
-  alpha: 1.0
-  effort_weight: 1.0
-  beta: 1.0
-  gamma: 300.0
-  beta_unaligned: 3.0
-  image_encoder: keypoints
-  scene_weight: 100.0
-  image_code_noise: 0.0
-  keypoint_weight: 0.0
-  image_code_norm: true
-  decoder_width: 64
-  time_features: 6
-  position_adversary: 300.0
-  peak_weight: 100.0
-  timing_weight: 10.0
-  timing_temperature: 0.02
-  swap_weight: 0.0
-  scene_shuffle_weight: 0.0
-  scene_shuffle_pairing: random
-  scene_shuffle_spatial: train
-  scene_to_efforts: decoder
-  independence_weight: 1000.0
-  independence_groups: null
-  independence_spatial: train
-  label_entropy_weight: 0.0
-  transport_weight: 1000.0
-  press_transport_weight: 10.0
   lr: 0.001
   betas:
   - 0.9
@@ -130,6 +99,53 @@ model:
   weight_decay: 0.0
   discriminator_lr: 0.001
   noise_seed: 0
+  network:
+    latent_dim: 8
+    image_code_dim: 2
+    trajectory_code_dim: 32
+    image_encoder: keypoints
+    image_code_norm: true
+    decoder_width: 64
+    time_features: 6
+    regularizer:
+      class_path: weaklfd.nn.GaussianKL
+      init_args: {}
+  losses:
+  - class_path: weaklfd.losses.Reconstruction
+    init_args:
+      weight: 1.0
+  - class_path: weaklfd.losses.LatentRegularization
+    init_args:
+      weight: 1.0
+      unaligned: 3.0
+      discriminator_hidden:
+      - 64
+      - 64
+  - class_path: weaklfd.losses.WeakLabels
+    init_args:
+      weight: 300.0
+  - class_path: weaklfd.losses.SceneLandmarks
+    init_args:
+      weight: 100.0
+  - class_path: weaklfd.losses.PositionAdversary
+    init_args:
+      weight: 300.0
+  - class_path: weaklfd.losses.Extremes
+    init_args:
+      weight: 100.0
+  - class_path: weaklfd.losses.Timing
+    init_args:
+      weight: 10.0
+      temperature: 0.02
+  - class_path: weaklfd.losses.Independence
+    init_args:
+      weight: 1000.0
+  - class_path: weaklfd.losses.Transport
+    init_args:
+      weight: 1000.0
+  - class_path: weaklfd.losses.PressTransport
+    init_args:
+      weight: 10.0
 data:
   path: weak-label-lfd
   task: dabbing

@@ -1,4 +1,5 @@
 # lightning.pytorch==2.6.6
+# model: written before the network and its loss terms were split, mapped onto them (weaklfd.model.upgrade)
 seed_everything: 0
 trainer:
   accelerator: auto
@@ -90,20 +91,6 @@ trainer:
   enable_autolog_hparams: true
   model_registry: null
 model:
-  regularizer:
-    class_path: weaklfd.nn.GaussianKL
-  latent_dim: 8
-  image_code_dim: 4
-  trajectory_code_dim: 32
-  alpha: 1.0
-  beta: 0.1
-  gamma: 10.0
-  beta_unaligned: null
-  image_encoder: conv
-  scene_weight: 0.0
-  decoder_width: 20
-  time_features: 0
-  position_adversary: 0.0
   lr: 0.001
   betas:
   - 0.9
@@ -112,6 +99,31 @@ model:
   weight_decay: 0.0
   discriminator_lr: 0.001
   noise_seed: 0
+  network:
+    latent_dim: 8
+    image_code_dim: 4
+    trajectory_code_dim: 32
+    image_encoder: conv
+    image_code_norm: false
+    decoder_width: 20
+    time_features: 0
+    regularizer:
+      class_path: weaklfd.nn.GaussianKL
+      init_args: {}
+  losses:
+  - class_path: weaklfd.losses.Reconstruction
+    init_args:
+      weight: 1.0
+  - class_path: weaklfd.losses.LatentRegularization
+    init_args:
+      weight: 0.1
+      unaligned: null
+      discriminator_hidden:
+      - 64
+      - 64
+  - class_path: weaklfd.losses.WeakLabels
+    init_args:
+      weight: 10.0
 data:
   path: weak-label-lfd
   task: pouring

@@ -8,6 +8,7 @@ trainer:
   accelerator: auto
   devices: 1
   deterministic: true
+  inference_mode: false  # validate/test: the loss terms run the arm's kinematics, which torch's inference mode refuses
   log_every_n_steps: 1
   enable_progress_bar: false
   logger:

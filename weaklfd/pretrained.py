@@ -105,7 +105,7 @@ def model_config(hparams: dict, where: str = "the file") -> ModelConfig:
         if not isinstance(hparams, dict):
             raise ConfigError(f"its hyper-parameters are a {type(hparams).__name__}, not a mapping")
         if is_flat(hparams):
-            hparams = upgrade_hparams(hparams, where)
+            hparams = upgrade_hparams(hparams, "it")
         unknown = sorted(set(hparams) - MODULE_ARGUMENTS - {"_instantiator", "_class_path"})
         if unknown:
             raise ConfigError(f"unknown hyper-parameter {unknown[0]!r}")

@@ -6,6 +6,7 @@ max_epochs: 100
 accelerator: auto  # a GPU when there is one; --trainer.accelerator cpu to force the CPU
 devices: 1
 deterministic: true
+inference_mode: false  # validate/test: the loss terms run the arm's kinematics, which torch's inference mode refuses
 log_every_n_steps: 25
 logger:
   class_path: lightning.pytorch.loggers.CSVLogger

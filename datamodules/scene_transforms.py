@@ -2,7 +2,7 @@
 
 Not in the paper (its augmentations change the trajectory only, :mod:`datamodules.transforms`). With
 the paper's 100 training scenes the decoder sees the cube in only 100 places, and it does not learn
-to follow the cube to a new one (issue 8: scene-following correlation 0.59 on the paper-sized build
+to follow the cube to a new one (measured: scene-following correlation 0.59 on the paper-sized build
 against 0.95 with 500 scenes). This transform makes new scenes from old ones, exactly where the
 robot allows it:
 

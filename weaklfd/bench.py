@@ -1,4 +1,4 @@
-"""Benchmarks the project ships (numbers for the issues come from here, not from timed tests).
+"""Benchmarks the project ships (the project's performance figures come from here, not from timed tests).
 
 - ``bench_train``: per-step time of Lightning's fit against a plain PyTorch loop over the same
   model, batches and optimiser, interleaved in one process; medians over repeats.

@@ -102,8 +102,8 @@ def entry() -> None:
     """Console script: run ``main`` and leave without interpreter finalisation.
 
     After a complete `data build` the interpreter sometimes aborted during its own shutdown
-    ("terminate called without an active exception", exit 134; about 1 run in 3 in an earlier
-    session), after every file was written. Why os._exit stays (issue 10, item 9): in this session
+    ("terminate called without an active exception", exit 134; about 1 run in 3 when it was first
+    seen), after every file was written. Why os._exit stays: in a later measurement
     the abort did not reproduce without it (0 aborts in 10 `sys.exit(main())` CLI builds and 0 in 11
     library `build_dataset` builds, all plain interpreter exits), so no cause could be confirmed
     and removed; the native threads alive at exit are Arrow's CPU pool (two threads started by the

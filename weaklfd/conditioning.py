@@ -19,7 +19,7 @@ labels, the midpoint between them). 1 (the default, the paper) shifts nothing; 1
 half its distance from that midpoint further out, so a composition of labels whose demonstrations
 lie near a heuristic's boundary (a long press that is also fast) is drawn where each label is
 unambiguous; 0 draws every label at its group's midpoint. Like a guidance scale, it extrapolates
-beyond the demonstrations, so too large a value leaves them (issue 8 measured where).
+beyond the demonstrations, so too large a value leaves them (docs/decisions.md has where it was measured).
 """
 
 from __future__ import annotations
@@ -321,7 +321,7 @@ def sample_conditional(
     the aggregate posterior's Gaussian conditioned on those values.
 
     Algorithm 2 draws the other axes from the prior, which the trained aggregate posterior need not
-    match (issue 8 measured axis means up to 1.3 and stds 0.5-0.7 against N(0, 1)), and ignores how
+    match (measured: axis means up to 1.3 and stds 0.5-0.7 against N(0, 1)), and ignores how
     they co-vary with the specified axes; the conditional keeps both. ``spread`` scales every
     draw's deviation from its mean (the specified values' and the conditional's); ``emphasis`` shifts
     the specified values before the rest is conditioned on them.

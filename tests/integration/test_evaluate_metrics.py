@@ -1,4 +1,4 @@
-"""`weaklfd evaluate --out`: metrics.json in the issue's shape, strict JSON, one-line errors."""
+"""`weaklfd evaluate --out`: metrics.json in its documented shape, strict JSON, one-line errors."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def metrics(smoke_ckpt, dataset_dir, tmp_path_factory):
     return _strict_load(out / "metrics.json"), out
 
 
-def test_metrics_json_has_the_issue_shape(metrics, dataset_dir):
+def test_metrics_json_has_its_documented_shape(metrics, dataset_dir):
     m, _ = metrics
     assert {"task", "model", "single", "composition", "disentanglement", "reconstruction_mse", "num", "scenes", "seed"} <= set(m)
     assert m["task"] == "dabbing" and m["num"] == 3 and m["scenes"] == 5 and m["seed"] == 0

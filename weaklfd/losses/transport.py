@@ -48,7 +48,6 @@ class Transport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
-
         arm = PR2Arm(dtype=torch.float32)  # the dab's pixel as the heuristics find it (the default arm and camera)
         self._geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
 
@@ -82,7 +81,6 @@ class PressTransport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
-
         self._physics = PhysicsEfforts()
 
     def forward(self, step: Step):

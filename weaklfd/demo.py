@@ -20,7 +20,7 @@ import numpy as np
 
 from weaklfd.errors import WeakLFDError
 from weaklfd.images import read_scene_image
-from weaklfd.pretrained import EXAMPLES_DIR, WeakLabelModel, scene_images
+from weaklfd.pretrained import EXAMPLES_DIR, WeakLabelModel, load_model, scene_images
 from weaklfd.spec import vocabulary
 
 MAX_SAMPLES = 20
@@ -46,9 +46,10 @@ class DemoSession:
 
     @classmethod
     def from_folder(cls, model: str | Path, data: str | Path | None = None, out_dir: str | Path | None = None) -> "DemoSession":
-        """Load a model (export folder or Hub repo id) and collect its example scenes: the export's
-        ``examples/*.png`` and, if ``data`` is given, the test scenes of that dataset folder."""
-        loaded = WeakLabelModel.from_pretrained(model)
+        """Load a model (:func:`~weaklfd.pretrained.load_model`: a checkpoint, export folder or Hub repo id) and
+        collect its example scenes: an export's ``examples/*.png`` and, if ``data`` is given, the test scenes of
+        that dataset folder."""
+        loaded = load_model(model)
         scenes: dict[str, np.ndarray] = {}
         examples = Path(model) / EXAMPLES_DIR
         if examples.is_dir():

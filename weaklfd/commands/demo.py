@@ -11,7 +11,7 @@ from pathlib import Path
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("demo", help="serve a page on localhost: pick a scene, type a specification, see the trajectories")
-    p.add_argument("--model", required=True, help="an export folder or a Hub repo id")
+    p.add_argument("--model", required=True, help="a weaklfd checkpoint (.ckpt), an export folder or a Hub repo id")
     p.add_argument("--data", type=Path, default=None, help="a dataset folder whose test scenes are offered too")
     p.add_argument("--host", default="127.0.0.1", help="address to serve on (default localhost only)")
     p.add_argument("--port", type=int, default=7860)

@@ -22,12 +22,28 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 os.environ.setdefault("HF_DATASETS_OFFLINE", "1")
 
 
+def _shared(tmp_path_factory, name: str, make) -> Path:
+    """``make(folder)`` once for the whole run: the xdist workers share the result through a lock in their
+    common temporary folder (each worker building its own costs ~20 s at one thread). Tests only read it."""
+    import filelock
+
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    folder, done = root / name, root / f"{name}.done"
+    with filelock.FileLock(str(root / f"{name}.lock")):
+        if not done.exists():
+            make(folder)
+            done.write_text("ok")
+    return folder
+
+
 @pytest.fixture(scope="session")
 def dataset_dir(tmp_path_factory) -> Path:
     """Both tasks, simulated with seed 0, exactly as `weaklfd data build` writes them."""
     from datamodules.build import build_dataset
 
-    return build_dataset(tmp_path_factory.mktemp("data") / "weak-label-lfd", seed=0, progress=False)
+    return _shared(tmp_path_factory, "weak-label-lfd", lambda folder: build_dataset(folder, seed=0, progress=False))
 
 
 def fit(recipe: Path | str, data: Path, out: Path, *extra: str) -> int:
@@ -42,7 +58,10 @@ def fit(recipe: Path | str, data: Path, out: Path, *extra: str) -> int:
 @pytest.fixture(scope="session")
 def smoke_ckpt(dataset_dir, tmp_path_factory) -> Path:
     """last.ckpt of the smoke recipe (VAE-weak, 2 short epochs) trained through the CLI."""
-    out = tmp_path_factory.mktemp("smoke")
-    assert fit(RECIPES / "smoke.yaml", dataset_dir, out) == 0
+
+    def train(folder: Path) -> None:
+        assert fit(RECIPES / "smoke.yaml", dataset_dir, folder) == 0
+
+    out = _shared(tmp_path_factory, "smoke", train)
     (ckpt,) = out.glob("smoke/version_0/checkpoints/last.ckpt")
     return ckpt

@@ -86,7 +86,7 @@ def test_rerun_reuses_everything(study, dataset_dir, recipes, capsys):
     assert "start" not in cap.out
 
 
-@pytest.mark.slow  # 30-80 s each at one thread: with the fresh clone and emphasis cases, `python -m pytest -m slow`
+@pytest.mark.slow  # 30-80 s each at one thread, like the fresh clone and other-draws cases: `python -m pytest -m slow`
 def test_more_epochs_resume_the_run(study, dataset_dir, recipes, capsys, tmp_path):
     out, _ = study
     copy = tmp_path / "dabbing"
@@ -103,7 +103,8 @@ def test_more_epochs_resume_the_run(study, dataset_dir, recipes, capsys, tmp_pat
     assert json.loads((copy / "metrics.json").read_text())["epochs"] == 2
 
 
-@pytest.mark.parametrize("name, value", [("spread", 0.5), pytest.param("emphasis", 1.5, marks=pytest.mark.slow)])
+@pytest.mark.slow  # a second evaluation of the study: ~30 s at one thread
+@pytest.mark.parametrize("name, value", [("spread", 0.5), ("emphasis", 1.5)])
 def test_other_draws_evaluate_again_and_are_recorded(name, value, study, dataset_dir, recipes, capsys, tmp_path):
     out, _ = study
     copy = tmp_path / "s"

@@ -12,7 +12,7 @@ from __future__ import annotations
 import io
 import json
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +79,7 @@ class GeneratedTrajectories:
     sampler: str | None = None
     spread: float = 1.0
     emphasis: float = 1.0
+    _classes: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)  # heuristic_classes, once
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -91,7 +92,10 @@ class GeneratedTrajectories:
     # ----------------------------------------------------------------------------- verdicts
     def heuristic_classes(self) -> np.ndarray:
         """(N, G) heuristic class of every group per trajectory (appendix B heuristics); -1 for
-        spatial groups when the scene's object cannot be segmented."""
+        spatial groups when the scene's object cannot be segmented. Computed once (verdicts, the JSON record and
+        the picture all read it)."""
+        if self._classes is not None:
+            return self._classes.copy()
         schema = task_schema(self.task)
         landmarks = scene_landmarks(self.image, self.task)
         found = landmarks is not None
@@ -104,7 +108,8 @@ class GeneratedTrajectories:
             for j, group in enumerate(schema.groups):
                 if group.name in ("lateral", "depth", "cup"):  # judged against the segmented objects
                     classes[:, j] = -1
-        return classes
+        self._classes = classes
+        return classes.copy()
 
     def verdicts(self) -> list[dict]:
         """Per trajectory, for every specified group: the wanted label, the heuristic's label and

@@ -51,7 +51,7 @@ from weaklfd.errors import ConfigError, WeakLFDError
 from weaklfd.hub import _one_line, _transport_errors
 from weaklfd.images import to_image_tensor
 from weaklfd.model import ModelConfig, WeakLabelNet
-from weaklfd.model.upgrade import is_flat, network_state, upgrade_hparams
+from weaklfd.model.upgrade import DATA, MODULE_ARGUMENTS, is_flat, network_state, upgrade_hparams
 from weaklfd.provenance import FAMILIES, package_version, sha256_file, variant_name
 from weaklfd.schema import TaskSchema
 from weaklfd.spec import parse_spec, spec_to_indices
@@ -92,25 +92,26 @@ def _version() -> str:
     return package_version("weaklfd", "unknown")
 
 
-DATA_SIZES = ("task", "group_sizes", "group_axes", "trajectory_shape")  # linked from the DataModule
-# what a checkpoint's hyper-parameters may hold: WeakLabelModule's arguments
-MODULE_ARGUMENTS = {"task", "group_sizes", "group_axes", "trajectory_shape", "network", "losses", "lr", "betas", "eps", "weight_decay",
-                    "discriminator_lr", "noise_seed"}
-
-
 def model_config(hparams: dict, where: str = "the file") -> ModelConfig:
     """The network's configuration from a checkpoint's hyper-parameters (or a version-1 export's, both flat
     before the split), checked before anything is built; one PretrainedError line otherwise."""
-    try:
+
+    def build() -> ModelConfig:
         if not isinstance(hparams, dict):
             raise ConfigError(f"its hyper-parameters are a {type(hparams).__name__}, not a mapping")
-        if is_flat(hparams):
-            hparams = upgrade_hparams(hparams, "it")
-        unknown = sorted(set(hparams) - MODULE_ARGUMENTS - {"_instantiator", "_class_path"})
+        module = upgrade_hparams(hparams, "it") if is_flat(hparams) else hparams
+        unknown = sorted(set(module) - MODULE_ARGUMENTS - {"_instantiator", "_class_path"})
         if unknown:
             raise ConfigError(f"unknown hyper-parameter {unknown[0]!r}")
-        data = {k: hparams[k] for k in DATA_SIZES if k in hparams}
-        return ModelConfig.build(hparams.get("network"), **data)
+        return ModelConfig.build(module.get("network"), **{k: module[k] for k in DATA if k in module})
+
+    return _checked(build, where)
+
+
+def _checked(build, where: str) -> ModelConfig:
+    """``build()``, its configuration error as one PretrainedError line naming ``where``."""
+    try:
+        return build()
     except (ConfigError, TypeError, ValueError) as err:
         raise PretrainedError(f"{where} does not describe a weaklfd model: {_one_line(err)}") from None
 
@@ -370,8 +371,7 @@ class WeakLabelModel(
             model = config.get("model")
             if not isinstance(model, dict):
                 raise PretrainedError(f"{source or 'the export'}: config.json has no model configuration")
-            data = {k: model[k] for k in DATA_SIZES if k in model}
-            net = _network(model_config({**data, "network": _architecture(model)}, source or "the export"), state, source or "the export")
+            net = _network(_checked(lambda: ModelConfig.from_dict(model), source or "the export"), state, source or "the export")
         info = {k: v for k, v in config.items() if k not in ("hyper_parameters", "model")}
         return cls(net, info)
 
@@ -397,11 +397,6 @@ class WeakLabelModel(
             state = {k[4:]: v for k, v in state.items() if k.startswith("net.")}
         net = _network(model_config(hparams, where), state, where)
         return cls(net, {"variant": variant_name(hparams), **(info or {})})
-
-
-def _architecture(model: dict) -> dict:
-    """The architecture part of a version-2 config's ``model`` (the rest are the data's sizes)."""
-    return {k: v for k, v in model.items() if k not in DATA_SIZES}
 
 
 def load_model(source: str | Path, task: str | None = None) -> WeakLabelModel:

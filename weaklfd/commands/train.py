@@ -52,6 +52,19 @@ _OLD_RESUME = ("checkpoint {path} was written before weaklfd split the network f
 DEFAULT_LOG_NAME = "lightning_logs"  # CSVLogger's and TensorBoardLogger's default name
 
 
+def read_current_checkpoint(path, task: str | None, resuming: bool) -> dict:
+    """:func:`~weaklfd.checkpoint.read_checkpoint`, a file written before the network was split from its loss terms
+    mapped onto them (:mod:`weaklfd.model.upgrade`); refused in one line when a fit would resume from it."""
+    ckpt = read_checkpoint(path, task=task)
+    flat = ckpt["hyper_parameters"]
+    if is_flat(flat):
+        if resuming:
+            raise CheckpointError(_OLD_RESUME.format(path=path))
+        ckpt["hyper_parameters"] = upgrade_hparams(flat, f"checkpoint {path}")
+        ckpt["state_dict"] = upgrade_state(ckpt["state_dict"], flat)
+    return ckpt
+
+
 class SafeCheckpointIO(TorchCheckpointIO):
     """Lightning's checkpoint loading through :func:`weaklfd.checkpoint.read_checkpoint`: bytes read
     once, ``weights_only=True``, one CheckpointError line for a corrupt, truncated or foreign file
@@ -61,14 +74,7 @@ class SafeCheckpointIO(TorchCheckpointIO):
         self.task, self.resuming = task, resuming
 
     def load_checkpoint(self, path, map_location=None, weights_only=None) -> dict:
-        ckpt = read_checkpoint(path, task=self.task)
-        if is_flat(ckpt["hyper_parameters"]):  # written before the network was split from its losses
-            if self.resuming:
-                raise CheckpointError(_OLD_RESUME.format(path=path))
-            flat = ckpt["hyper_parameters"]
-            ckpt["hyper_parameters"] = upgrade_hparams(flat, f"checkpoint {path}")
-            ckpt["state_dict"] = upgrade_state(ckpt["state_dict"], flat)
-        return ckpt
+        return read_current_checkpoint(path, self.task, self.resuming)
 
     def save_checkpoint(self, checkpoint: dict, path, storage_options=None) -> None:
         """Written whole to a temporary sibling, then renamed: a kill mid-write leaves the old file."""
@@ -109,12 +115,8 @@ class WeakLFDCLI(LightningCLI):
         path = config.get("ckpt_path") if config else None
         if not path or path in SPECIAL_CKPT or str(path).startswith("registry:"):
             return
-        ckpt = read_checkpoint(path, task=config.get("data", {}).get("task"))
+        ckpt = read_current_checkpoint(path, config.get("data", {}).get("task"), resuming=subcommand == "fit")
         hparams = {k: v for k, v in ckpt["hyper_parameters"].items() if k != "_instantiator"}
-        if is_flat(hparams):
-            if subcommand == "fit":
-                raise CheckpointError(_OLD_RESUME.format(path=path))
-            hparams = upgrade_hparams(hparams, f"checkpoint {path}")
         if "_class_path" in hparams:
             hparams = {"class_path": hparams.pop("_class_path"), "dict_kwargs": hparams}
         try:

@@ -18,6 +18,7 @@ REMOVED = {
 }
 DATA = ("task", "group_sizes", "group_axes", "trajectory_shape")
 OPTIMISER = ("lr", "betas", "eps", "weight_decay", "discriminator_lr", "noise_seed")
+MODULE_ARGUMENTS = {*DATA, "network", "losses", *OPTIMISER}  # what a checkpoint's hyper-parameters hold since the split
 ARCHITECTURE = {"latent_dim": 8, "image_code_dim": 4, "trajectory_code_dim": 32, "image_encoder": "conv", "image_code_norm": False,
                 "decoder_width": 20, "time_features": 0}
 # flat loss setting -> its default in the flat module

@@ -29,6 +29,7 @@ from huggingface_hub import EvalResult, ModelCard, ModelCardData
 from weaklfd.atomic import atomic_path
 from weaklfd.conditioning import PAPER_DRAWS
 from weaklfd.errors import WeakLFDError
+from weaklfd.losses import TERMS
 from weaklfd.model.upgrade import is_flat, upgrade_hparams
 from weaklfd.pretrained import CONFIG_FILE, OPENREVIEW_URL, PAPER_URL, RECIPE_FILE, WeakLabelModel, _version
 from weaklfd.spec import vocabulary
@@ -207,15 +208,6 @@ def _axes_table(model: WeakLabelModel) -> str:
     )
 
 
-# how the card names each loss term (weaklfd.losses documents each)
-TERM_TEXT = {
-    "Reconstruction": "MSE", "LatentRegularization": "regulariser", "WeakLabels": "weak-label cross-entropy",
-    "SceneLandmarks": "scene-position loss on i", "PositionAdversary": "position adversary on c", "Extremes": "channel peak error",
-    "Timing": "peak-timing error", "Independence": "concept-axis dependence (HSIC)", "Transport": "dab transported to another scene",
-    "PressTransport": "press transported to another scene",
-}
-
-
 def recipe_losses(model_dir: Path) -> list[dict] | None:
     """The loss terms of the export's recipe (``recipe.yaml``; a flat recipe of before the split is mapped), or None."""
     path = model_dir / RECIPE_FILE
@@ -233,7 +225,7 @@ def _loss_text(losses: list[dict] | None, config) -> str:
     if losses is None:
         return "The loss is the recipe's (not found beside the export)."
     names = [(str(t.get("class_path", "")).rpartition(".")[2], (t.get("init_args") or {}).get("weight")) for t in losses if isinstance(t, dict)]
-    terms = [f"{w} x {TERM_TEXT.get(n, n)}" for n, w in names]
+    terms = [f"{w} x {TERMS[n].summary if n in TERMS else n}" for n, w in names]
     norm = "; the image code is standardised over the batch (`image_code_norm`)" if config.image_code_norm else ""
     return "Loss: " + " + ".join(terms) + norm + "."
 
@@ -241,7 +233,7 @@ def _loss_text(losses: list[dict] | None, config) -> str:
 ENCODER_TEXT = {"conv": "A convolutional image encoder (the paper's)", "keypoints": "A keypoint image encoder (convolutions and a spatial softmax)"}
 
 
-def _architecture(model: WeakLabelModel, model_dir: Path) -> str:
+def _architecture(model: WeakLabelModel, losses: list[dict] | None) -> str:
     config = model.net.config
     steps, channels = config.trajectory_shape
     return (
@@ -252,16 +244,16 @@ def _architecture(model: WeakLabelModel, model_dir: Path) -> str:
         f"a trajectory encoder maps the trajectory to tau (|tau| = {config.trajectory_code_dim}); an MLP maps "
         f"(i, tau) to the posterior over the latent c (|c| = {config.latent_dim}); a temporal convolutional "
         f"decoder maps (c, i) back to the trajectory. In training, one classifier head per concept group reads its own "
-        f"axis c_j. {_loss_text(recipe_losses(model_dir), config)} After training, one Gaussian over c per label (fitted to the posterior samples of "
+        f"axis c_j. {_loss_text(losses, config)} After training, one Gaussian over c per label (fitted to the posterior samples of "
         f"that label's demonstrations) is stored with the weights; generation draws c from them."
     )
 
 
-def _variant_text(config: dict, model: WeakLabelModel, model_dir: Path) -> str:
+def _variant_text(config: dict, model: WeakLabelModel, losses: list[dict] | None) -> str:
     variant = str(config.get("variant", ""))
     family = variant.removesuffix("_weak")
     text = VARIANT_TEXT.get(family, f"regulariser {model.net.config.regularizer['class_path']}.")
-    gamma = next(((t.get("init_args") or {}).get("weight") for t in recipe_losses(model_dir) or [] if str(t.get("class_path")).endswith("WeakLabels")), None)
+    gamma = next(((t.get("init_args") or {}).get("weight") for t in losses or [] if str(t.get("class_path")).endswith("WeakLabels")), None)
     if variant.endswith("_weak"):
         text = text.replace("trained without labels (gamma = 0)", "trained with the weak labels" + (f" (gamma = {gamma})" if gamma is not None else ""))
     return text
@@ -360,6 +352,7 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
     model = WeakLabelModel.from_pretrained(model_dir)
     config = json.loads((model_dir / CONFIG_FILE).read_text(encoding="utf-8"))
     check_metrics(metrics, config)
+    losses = recipe_losses(model_dir)
     task, variant = config["task"], config["variant"]
     name = f"weaklfd-{task}-{variant}"
     dataset_name = f"weak-label-lfd ({task}, simulated, held-out test scenes)"
@@ -375,7 +368,7 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
     )
     values = dict(
         model_name=name, task=task, variant=variant, paper_url=PAPER_URL, openreview_url=OPENREVIEW_URL,
-        architecture=_architecture(model, model_dir), variant_text=_variant_text(config, model, model_dir), axes_table=_axes_table(model),
+        architecture=_architecture(model, losses), variant_text=_variant_text(config, model, losses), axes_table=_axes_table(model),
         data_text=_data_text(config, dataset_id), recipe_text=_recipe_text(model_dir, config),
         evaluation_intro=(
             f"Generated trajectories judged by the heuristics on the held-out test scenes of the simulated "

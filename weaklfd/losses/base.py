@@ -55,6 +55,7 @@ class LossTerm(nn.Module):
     """
 
     name: ClassVar[str] = ""  # logged as stage/<name>; a recipe lists each term once
+    summary: ClassVar[str] = ""  # how a model card names the term
     tasks: ClassVar[tuple[str, ...]] = tuple(TASKS)
 
     def __init__(self, weight: float = 1.0):

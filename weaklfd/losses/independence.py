@@ -26,6 +26,7 @@ class Independence(LossTerm):
     """
 
     name = "dependence"
+    summary = "concept-axis dependence (HSIC)"
 
     def setup(self, net) -> None:
         super().setup(net)

@@ -22,6 +22,7 @@ class Reconstruction(LossTerm):
     """
 
     name = "mse"
+    summary = "MSE"
 
     def forward(self, step: Step):
         mse = (step.out["recon"] - step.batch[TRAJECTORY]).pow(2).sum(dim=(1, 2)).mean()
@@ -40,6 +41,7 @@ class LatentRegularization(LossTerm):
     """
 
     name = "reg"
+    summary = "regulariser"
 
     def __init__(self, weight: float = 0.1, unaligned: float | None = None, discriminator_hidden: tuple[int, ...] = (64, 64)):
         super().__init__(weight)
@@ -94,6 +96,7 @@ class WeakLabels(LossTerm):
     """
 
     name = "ce"
+    summary = "weak-label cross-entropy"
 
     def setup(self, net) -> None:
         super().setup(net)

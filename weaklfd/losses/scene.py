@@ -20,6 +20,7 @@ class SceneLandmarks(LossTerm):
     """
 
     name = "scene"
+    summary = "scene-position loss on i"
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -41,6 +42,7 @@ class PositionAdversary(LossTerm):
     """
 
     name = "position_from_c"
+    summary = "position adversary on c"
 
     def setup(self, net) -> None:
         super().setup(net)

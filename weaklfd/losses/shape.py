@@ -21,6 +21,7 @@ class Extremes(LossTerm):
     """
 
     name = "peak"
+    summary = "channel peak error"
 
     def forward(self, step: Step):
         peak = extremes_loss(step.out["recon"], step.batch[TRAJECTORY])
@@ -37,6 +38,7 @@ class Timing(LossTerm):
     """
 
     name = "timing"
+    summary = "peak-timing error"
 
     def __init__(self, weight: float = 1.0, temperature: float = 0.02):
         super().__init__(weight)

@@ -44,6 +44,7 @@ class Transport(LossTerm):
     """
 
     name = "transport"
+    summary = "dab transported to another scene"
     tasks = ("dabbing",)
 
     def setup(self, net) -> None:
@@ -77,6 +78,7 @@ class PressTransport(LossTerm):
     """
 
     name = "press_transport"
+    summary = "press transported to another scene"
     tasks = ("dabbing",)
 
     def setup(self, net) -> None:

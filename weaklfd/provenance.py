@@ -2,6 +2,10 @@
 
 One definition for ``metrics.json`` (:mod:`weaklfd.evaluation`), exports and cards
 (:mod:`weaklfd.pretrained`) and the study (:mod:`weaklfd.reproduce`), so they agree on both.
+
+The CLI's parsers read :data:`VARIANTS` from here, so this module imports torch and Lightning only
+inside :func:`environment` (importing them cost about 6 s of every ``weaklfd --help`` on the
+2-core machine).
 """
 
 from __future__ import annotations
@@ -10,10 +14,6 @@ import hashlib
 import platform
 from importlib import metadata
 from pathlib import Path
-
-import lightning
-import numpy
-import torch
 
 VARIANTS: tuple[str, ...] = ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")
 PAPER_NAMES = {"vae": "VAE", "vae_weak": "VAE-weak", "aae": "AAE", "aae_weak": "AAE-weak", "gs": "GS", "gs_weak": "GS-weak"}
@@ -84,6 +84,10 @@ def environment() -> dict:
     give the same digits only where these match: a fresh machine and venv gave another epoch-0 loss
     (1321.02 against 1301.29) for the same recipe, seed and data bytes, and another fresh venv built
     other training-split bytes from the same simulator seed (docs/data.md)."""
+    import lightning  # heavy: only where a record is written, not for the CLI's parsers
+    import numpy
+    import torch
+
     return {
         "python": platform.python_version(), "torch": torch.__version__, "lightning": lightning.__version__,
         "numpy": numpy.__version__, "machine": platform.machine(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),

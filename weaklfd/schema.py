@@ -10,8 +10,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
-import datasets
+if TYPE_CHECKING:
+    import datasets
 
 T_STEPS = 240  # every trajectory is padded to the longest demonstration (paper: 240 steps)
 N_JOINTS = 7
@@ -113,6 +115,10 @@ class TaskSchema:
 
     def features(self) -> datasets.Features:
         """The Hugging Face features of one row of this task's dataset."""
+        # imported here, not at the top: the CLI's parsers read this module's constants, and importing
+        # datasets (pandas, pyarrow) cost about 1.2 s of every `weaklfd --help`
+        import datasets
+
         cols = {
             "demo_id": datasets.Value("int64"),
             "scene_id": datasets.Value("int64"),

@@ -8,24 +8,81 @@
     with atomic_files(["a.npz", "a.json"]) as tmps:   # all or none: renamed only once every one is written
         ...
 
-The temporary file is a hidden sibling (``.<name>.tmp-<pid><suffix>``, e.g. ``.demo.png.tmp-42.png``), so the rename stays on one
-file system; on any exception (KeyboardInterrupt included) it is removed and the target is left as
-it was.
+The temporary file is a hidden sibling named with the writer's pid (``.<name>.tmp-<pid><suffix>``, e.g.
+``.demo.png.tmp-42.png``), so the rename stays on one file system; on any exception (KeyboardInterrupt,
+a full disk) it is removed and the target is left as it was, and folders the write created for it are
+removed again. A process killed with ``kill -9`` runs no cleanup: the next write of the same target
+removes the siblings of dead processes first (:func:`clean_stale`), as ``datamodules.staging`` does for
+dataset builds; those of live processes (a concurrent writer) are left alone.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
 
-def temp_sibling(path: str | Path) -> Path:
+def pid_alive(pid: int) -> bool:
+    """Whether a process with this id exists (on this machine)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+def temp_sibling(path: str | Path, pid: int | None = None) -> Path:
     """The hidden temporary name next to ``path`` that keeps its suffix (and its whole name, so an
-    error about the temporary file still names the target)."""
+    error about the temporary file still names the target), with the writer's pid in it.
+
+    Args:
+        path: the final file (or folder).
+        pid: the writer's process id (default: this process).
+    """
     path = Path(path)
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}{path.suffix}")
+    return path.with_name(f".{path.name}.tmp-{os.getpid() if pid is None else pid}{path.suffix}")
+
+
+def stale_siblings(path: str | Path) -> list[Path]:
+    """The temporary siblings of ``path`` (files or staging folders) left by processes that are dead."""
+    path = Path(path)
+    parent = path.parent
+    pattern = re.compile(rf"^\.{re.escape(path.name)}\.tmp-(\d+){re.escape(path.suffix)}$")
+    try:
+        entries = sorted(parent.iterdir())
+    except OSError:  # no folder yet: nothing left in it
+        return []
+    return [e for e in entries if (m := pattern.match(e.name)) and int(m.group(1)) != os.getpid() and not pid_alive(int(m.group(1)))]
+
+
+def clean_stale(path: str | Path) -> list[Path]:
+    """Remove what killed writers of ``path`` left beside it; returns the paths removed."""
+    removed = []
+    for entry in stale_siblings(path):
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.rmtree(entry, ignore_errors=True)
+        else:
+            entry.unlink(missing_ok=True)
+        removed.append(entry)
+    return removed
+
+
+def _make_parents(finals: Sequence[Path]) -> list[Path]:
+    """Create the missing folders of ``finals``; returns those created, deepest first."""
+    created = []
+    for final in finals:
+        missing = [p for p in [final.parent, *final.parent.parents] if not p.exists()]
+        final.parent.mkdir(parents=True, exist_ok=True)
+        created += [p for p in missing if p not in created]
+    return sorted(created, key=lambda p: len(p.parts), reverse=True)
 
 
 @contextmanager
@@ -33,10 +90,14 @@ def atomic_files(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
     """Yield temporary paths for ``paths``; rename them all into place only if the block completes.
 
     Args:
-        paths: the final files (their folders must exist).
+        paths: the final files (missing folders are created, and removed again if the write fails).
     """
     finals = [Path(p) for p in paths]
+    created = _make_parents(finals)
+    for final in finals:
+        clean_stale(final)
     tmps = [temp_sibling(p) for p in finals]
+    done = False
     try:
         yield tmps
         for tmp, final in zip(tmps, finals):
@@ -46,9 +107,16 @@ def atomic_files(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
                 raise IsADirectoryError(f"{final} is a folder")
         for tmp, final in zip(tmps, finals):
             os.replace(tmp, final)
+        done = True
     finally:
         for tmp in tmps:
             tmp.unlink(missing_ok=True)
+        if not done:
+            for folder in created:
+                try:
+                    folder.rmdir()  # only if empty: another writer may have put something in it
+                except OSError:
+                    pass
 
 
 @contextmanager

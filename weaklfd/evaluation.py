@@ -440,15 +440,19 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Write a file through ``write(tmp)`` into a temporary name beside it, then rename: a failure or
     a kill leaves the old file (or none), never a half-written one."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp:  # creates missing folders, and removes them again on a failure
         write(tmp)
     return path
 
 
+def json_text(value) -> str:
+    """The strict JSON text (null for NaN) that :func:`write_json` writes."""
+    return json.dumps(strict(value), indent=2, allow_nan=False) + "\n"
+
+
 def write_json(path: str | Path, value) -> Path:
-    """Strict JSON (null for NaN), atomically."""
-    text = json.dumps(strict(value), indent=2, allow_nan=False) + "\n"
+    """Strict JSON (null for NaN), atomically: the whole file or, on any failure (a full disk), none."""
+    text = json_text(value)
     return write_atomic(path, lambda tmp: tmp.write_text(text))
 
 

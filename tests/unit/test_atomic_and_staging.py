@@ -70,3 +70,105 @@ def test_build_cleans_what_a_killed_build_left(tmp_path):
     (stale / "junk.parquet").write_bytes(b"x" * 100)
     build_fake(tmp_path / "d", tasks=("dabbing",))
     assert not stale.exists() and (tmp_path / "d" / "README.md").is_file()
+
+
+def test_a_killed_writers_staging_file_is_removed_by_the_next_write(tmp_path):
+    from weaklfd.atomic import clean_stale as clean_stale_files
+    from weaklfd.atomic import temp_sibling
+
+    target = tmp_path / "trajectories.npz"
+    dead, live = _dead_pid(), os.getppid()
+    stale, other = temp_sibling(target, pid=dead), temp_sibling(target, pid=live)
+    assert stale.name == f".trajectories.npz.tmp-{dead}.npz"  # the writer's pid in the name
+    stale.write_bytes(b"half a file")  # what kill -9 of a writer leaves
+    other.write_bytes(b"a concurrent writer")
+    stage = temp_sibling(tmp_path / "models", pid=dead)  # a staging folder of the same form
+    stage.mkdir()
+    (stage / "model.safetensors").write_bytes(b"x")
+    atomic_write_text(target, "new")
+    assert sorted(os.listdir(tmp_path)) == sorted(["trajectories.npz", other.name, stage.name])
+    assert clean_stale_files(tmp_path / "models") == [stage]  # what an export of models/ calls before staging
+    assert sorted(os.listdir(tmp_path)) == sorted(["trajectories.npz", other.name])
+
+
+def _full_disk(monkeypatch, what="write_text"):
+    import errno
+    from pathlib import Path
+
+    def no_space(self, *args, **kwargs):
+        with open(self, "w") as f:
+            f.write("half")  # the first bytes got out before the disk filled
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Path, what, no_space)
+
+
+def test_a_full_disk_leaves_no_partial_json_and_no_new_folder(tmp_path, monkeypatch):
+    from weaklfd.evaluation import write_json
+
+    _full_disk(monkeypatch)
+    with pytest.raises(OSError, match="No space left"):
+        write_json(tmp_path / "new" / "deeper" / "agreement.json", {"a": 1})
+    assert os.listdir(tmp_path) == []
+
+
+def _evaluate_args(tmp_path, figures: bool):
+    import argparse
+
+    return argparse.Namespace(out=str(tmp_path / "eval"), json=str(tmp_path / "also.json"), figures=figures,
+                              ckpt="model.ckpt", data="data")
+
+
+def _fake_figures(calls):
+    def model_figures(ckpt, data, out_dir, seed=0):
+        out_dir.mkdir(parents=True, exist_ok=True)
+        paths = [out_dir / "traversal_force.png", out_dir / "label_gaussians.png"]
+        for p in paths:
+            p.write_bytes(b"png")
+        calls.append(out_dir)
+        return paths
+
+    return model_figures
+
+
+def test_evaluate_writes_all_its_outputs_or_none(tmp_path, monkeypatch):
+    import weaklfd.figures
+    from weaklfd.commands.evaluate import write_outputs
+    from weaklfd.errors import WeakLFDError
+
+    calls = []
+    monkeypatch.setattr(weaklfd.figures, "model_figures", _fake_figures(calls))
+    written = write_outputs(_evaluate_args(tmp_path, True), {"acc": float("nan")}, seed=0)
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in written) == [
+        "also.json", "eval/figures/label_gaussians.png", "eval/figures/traversal_force.png", "eval/metrics.json"]
+    assert sorted(os.listdir(tmp_path / "eval")) == ["figures", "metrics.json"]  # the staging folder is gone
+    assert (tmp_path / "eval" / "metrics.json").read_text() == '{\n  "acc": null\n}\n'
+    # a full disk on a second evaluation: the first one's files stay as they were, nothing half-written appears
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
+    _full_disk(monkeypatch)
+    with pytest.raises(WeakLFDError, match="No space left on device.*nothing was written") as err:
+        write_outputs(_evaluate_args(tmp_path, True), {"acc": 0.5}, seed=0)
+    assert "\n" not in str(err.value)
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
+    # and into new folders: none of them is left behind
+    fresh = tmp_path / "fresh"
+    with pytest.raises(WeakLFDError):
+        write_outputs(_evaluate_args(fresh, True), {"acc": 0.5}, seed=0)
+    assert not fresh.exists()
+
+
+def test_a_kill_of_evaluate_leaves_nothing_the_next_run_keeps(tmp_path, monkeypatch):
+    import weaklfd.figures
+    from weaklfd.atomic import temp_sibling
+    from weaklfd.commands.evaluate import write_outputs
+
+    dead = _dead_pid()
+    (tmp_path / "eval").mkdir()
+    stale_stage = temp_sibling(tmp_path / "eval" / "figures", pid=dead)  # a killed evaluation's figures
+    stale_stage.mkdir()
+    (stale_stage / "traversal_force.png").write_bytes(b"half")
+    stale_json = temp_sibling(tmp_path / "eval" / "metrics.json", pid=dead)
+    stale_json.write_text("{")
+    monkeypatch.setattr(weaklfd.figures, "model_figures", _fake_figures([]))
+    write_outputs(_evaluate_args(tmp_path, True), {"acc": 0.5}, seed=0)
+    assert sorted(os.listdir(tmp_path / "eval")) == ["figures", "metrics.json"]

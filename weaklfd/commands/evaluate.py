@@ -9,6 +9,8 @@ tables; ``--figures`` also draws the latent traversals and label Gaussians into 
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 from pathlib import Path
 
 from rich.console import Console
@@ -102,7 +104,7 @@ def print_tables(result: dict, console: Console) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from weaklfd.evaluation import evaluate_model, write_json
+    from weaklfd.evaluation import evaluate_model
 
     num, seed = count(args.num, "--num"), count(args.seed, "--seed", minimum=0)
     console = Console(stderr=False)
@@ -118,15 +120,49 @@ def run(args: argparse.Namespace) -> int:
         )
     if not args.quiet:
         print_tables(result, console)
-    written = []
-    if args.out:
-        written.append(write_json(Path(args.out) / "metrics.json", result))
-        if args.figures:
-            from weaklfd.figures import model_figures
-
-            written += model_figures(args.ckpt, args.data, Path(args.out) / "figures", seed=seed)
-    if args.json:
-        written.append(write_json(args.json, result))
-    for path in written:
+    for path in write_outputs(args, result, seed):
         console.print(f"wrote {path}")
     return 0
+
+
+def write_outputs(args: argparse.Namespace, result: dict, seed: int) -> list[Path]:
+    """``OUT/metrics.json``, ``--json`` and ``OUT/figures``: every file or none. The figures are drawn into a
+    staging folder beside ``OUT/figures`` first, then all the files are renamed into place together; a failure
+    (a full disk, an interrupt) leaves the earlier outputs as they were and no temporary file."""
+    from weaklfd.atomic import atomic_files, clean_stale, temp_sibling
+    from weaklfd.errors import WeakLFDError
+    from weaklfd.evaluation import json_text
+
+    texts = {}
+    if args.out:
+        texts[Path(args.out) / "metrics.json"] = json_text(result)
+    if args.json:
+        texts[Path(args.json)] = json_text(result)
+    figures_dir = Path(args.out) / "figures" if args.out and args.figures else None
+    stage = temp_sibling(figures_dir) if figures_dir is not None else None
+    created = [d for d in [Path(args.out), *Path(args.out).parents] if not d.exists()] if stage is not None else []
+    finals = []
+    try:
+        staged = []
+        if figures_dir is not None:
+            from weaklfd.figures import model_figures
+
+            clean_stale(figures_dir)
+            staged = model_figures(args.ckpt, args.data, stage, seed=seed)
+        finals = [*texts, *(figures_dir / p.name for p in staged)]
+        with atomic_files(finals) as tmps:
+            for tmp, text in zip(tmps, texts.values()):
+                tmp.write_text(text)
+            for tmp, figure in zip(tmps[len(texts):], staged):
+                os.replace(figure, tmp)
+    except OSError as err:
+        raise WeakLFDError(f"cannot write the evaluation's outputs ({' '.join(str(err).split())}); nothing was written") from None
+    finally:
+        if stage is not None:
+            shutil.rmtree(stage, ignore_errors=True)
+        for folder in created:  # folders made for the staging folder, when nothing else went into them
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+    return finals

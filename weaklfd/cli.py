@@ -8,6 +8,10 @@ Usage::
 Every :class:`~weaklfd.errors.WeakLFDError` (and a ``ValueError`` such as an unknown task from the
 schema) is reported as ``weaklfd: error: <one line>`` on stderr with exit status 2, as are usage
 errors; ``--debug`` re-raises instead, for developers.
+
+Start-up stays light: the verbs' parsers import neither torch, Lightning nor datasets (each verb
+imports them when it runs), and before any of them is imported :func:`weaklfd.threads.configure`
+sets the OpenMP wait policy and thread count (``WEAKLFD_THREADS=N`` or ``off``; docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from collections.abc import Sequence
 
 from weaklfd.commands import LIGHTNING_VERBS, bench, card, data, demo, evaluate, export, generate, publish, reproduce
 from weaklfd.errors import WeakLFDError
+from weaklfd.threads import configure as configure_threads
 
 PROG = "weaklfd"
 USAGE_ERROR = 2
@@ -68,6 +73,11 @@ def _one_line(err: BaseException) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 success, 2 bad input or usage, 130 interrupted)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        configure_threads()  # before torch is imported: OpenMP reads its wait policy once, when torch loads it
+    except WeakLFDError as err:
+        print(f"{PROG}: error: {_one_line(err)}", file=sys.stderr)
+        return USAGE_ERROR
     if argv and argv[0] in LIGHTNING_VERBS:  # LightningCLI parses its own arguments
         from weaklfd.commands import train
 

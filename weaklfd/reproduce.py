@@ -22,7 +22,6 @@ be added to a committed study without losing or retraining the others.
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
@@ -37,6 +36,7 @@ from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
 from weaklfd.provenance import VARIANTS, sha256_file
 from weaklfd.study import write_study
+from weaklfd.threads import thread_env
 
 RECIPE_FOLDERS = {"dabbing": ".", "pouring": "pouring"}  # recipes/<folder>/<variant>.yaml
 
@@ -187,9 +187,9 @@ class Job:
 
 
 def _env(threads: int) -> dict[str, str]:
-    env = dict(os.environ)
-    for key in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        env[key] = str(threads)
+    """A child's environment: ``threads`` torch threads, OpenMP's passive wait (unless the user chose a
+    policy), the same rule as the CLI's own (:mod:`weaklfd.threads`)."""
+    env = thread_env(threads)
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import io
 import json
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,8 +21,9 @@ from PIL import Image
 from weaklfd.atomic import atomic_path
 from weaklfd.conditioning import draws_note
 from weaklfd.metrics import HeuristicLabeler
+from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.segmentation import object_centroids
-from weaklfd.plots import plot_trajectories
+from weaklfd.plots import JudgedPoints, trajectories_figure
 from weaklfd.schema import JOINT_NAMES, task_schema
 
 
@@ -199,15 +199,42 @@ class GeneratedTrajectories:
         note = draws_note({"spread": self.spread, "emphasis": self.emphasis})
         return f'{self.task}: "{self.spec}" -> {labels} ({len(self)} samples, seed {self.seed}{note}{verdict})'
 
-    def plot(self, path: str | Path | None = None):
-        """The scene with the projected tool paths and the joint rows, as a PIL image (shown by a
-        notebook); also written as a PNG to ``path`` when one is given."""
+    def judged_points(self) -> JudgedPoints:
+        """Where the heuristics judge each trajectory's spatial label, as :func:`~weaklfd.plots.plot_trajectories`
+        marks it: dabbing's dab (the tool's lowest point); pouring's pour point (the tool at its largest tilt)
+        dropped to the cups' rim height, the height at which :func:`~weaklfd.metrics.heuristics.cup_class`
+        compares it with the cups, with the tool itself above it. The objects are the segmented centres the
+        heuristics compare with."""
+        labeler = HeuristicLabeler(self.task, torch.from_numpy(self.effort_min), torch.from_numpy(self.effort_max))
+        camera = labeler.camera  # the verdicts' own camera
+        q = torch.from_numpy(self.positions).double()  # (N, T, 7)
+        landmarks = scene_landmarks(self.image, self.task)
+        objects = {} if landmarks is None else {name: (float(u), float(v)) for name, (u, v) in zip(task_schema(self.task).objects, landmarks)}
+        if self.task == "dabbing":
+            return JudgedPoints(h.dab_pixels(q, labeler.arm, camera).numpy(), "dab point (the tool's lowest point)", objects=objects)
+        pose, tilt = h.pour_pose(q, labeler.arm)
+        tool = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3]  # (N, 3) the tool at the pour
+        rim = tool.clone()
+        rim[:, 2] = labeler.rim_z
+        return JudgedPoints(camera.project(rim)[0].numpy(), f"pour point (largest tilt), at the rim height {labeler.rim_z:g} m",
+                            tool_points=camera.project(tool)[0].numpy(), objects=objects)
+
+    def figure(self):
+        """The matplotlib Figure :meth:`plot` draws: the scene with the projected tool paths and the joint
+        rows. Where the heuristics can judge the specification, each sample is numbered from 1 at its
+        judged point (:meth:`judged_points`), a green circle where it meets every specified label and a
+        red cross where it misses one, with a legend and the misses listed under the scene."""
         marks = self.matches()
+        judged = self.judged_points() if marks is not None else None
+        return trajectories_figure(self.image, self.positions, self.efforts, title=self.title(), verdicts=marks, judged=judged)
+
+    def plot(self, path: str | Path | None = None):
+        """:meth:`figure` as a PIL image (shown by a notebook); also written as a PNG to ``path`` (atomically)
+        when one is given."""
+        buffer = io.BytesIO()
+        self.figure().savefig(buffer, format="png", dpi=100)
         if path is not None:
-            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=path, verdicts=marks)
-            with Image.open(out) as im:
-                return im.copy()
-        with tempfile.TemporaryDirectory() as tmp:
-            out = plot_trajectories(self.image, self.positions, self.efforts, title=self.title(), out_path=Path(tmp) / "t.png", verdicts=marks)
-            data = io.BytesIO(out.read_bytes())
-        return Image.open(data)
+            _write_atomic(Path(path), lambda p: p.write_bytes(buffer.getvalue()))
+        buffer.seek(0)
+        with Image.open(buffer) as im:
+            return im.copy()

@@ -6,12 +6,18 @@
   contiguous image convolutions) against the project's (fused Adam, channels-last convolutions),
   interleaved, with the losses of both checked to agree step by step.
 - ``bench_build``: seconds to simulate and write both datasets.
+- ``bench_load``: a short fit and the single-label protocol alone and beside a two-thread CPU load,
+  with the project's thread policy (:mod:`weaklfd.threads`) and with torch's and OpenMP's defaults.
 """
 
 from __future__ import annotations
 
 import copy
+import json
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -29,6 +35,7 @@ from weaklfd.module import WeakLabelModule
 from weaklfd.pretrained import load_model
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.robot.kinematics import PR2Arm
+from weaklfd.threads import SETTING, THREAD_VARIABLES, available_cpus, thread_env
 
 
 class _StepTimer(L.Callback):
@@ -268,18 +275,8 @@ def bench_eval(
     codes is used: the cost does not depend on the weights. Also times the project's tool FK against
     pytorch-kinematics' ``forward_kinematics`` on the same joint batch (``fk_batch`` poses).
     """
-    if ckpt is None:
-        trained, dm = _module_and_loader(data, "dabbing")
-        trained.net.channel_min.copy_(dm.normalizer.minimum)
-        trained.net.channel_max.copy_(dm.normalizer.maximum)
-        LabelGaussianCallback(samples=2).fit(trained, dm.train_set)
-        module = trained.net.eval()
-    else:
-        module = load_model(ckpt).net
+    module, labeler, scenes = _protocol(data, ckpt)
     schema = module.schema
-    labeler = make_labeler(module)
-    demos = load_demos(data, schema, "test", module.channel_min, module.channel_max)
-    scenes = held_out_scenes(demos, schema)
     start = time.perf_counter()
     scores = single_label_scores(module, labeler, scenes, num, seed)
     seconds = time.perf_counter() - start
@@ -303,5 +300,152 @@ def bench_eval(
             "fk_poses_per_s": timings, "fk_poses": len(q), "fk_max_abs_diff": agree, "threads": torch.get_num_threads()}
 
 
+def _protocol(data: str, ckpt: str | None = None, fresh: tuple | None = None) -> tuple:
+    """(network, labeler, held-out scenes) of the single-label protocol: ``ckpt``'s, or a fresh model's
+    (``fresh``: a module and its fitted DataModule, default the VAE-weak) with label Gaussians fitted on its
+    (random) codes."""
+    if ckpt is None:
+        trained, dm = fresh or _module_and_loader(data, "dabbing")
+        trained.net.channel_min.copy_(dm.normalizer.minimum)
+        trained.net.channel_max.copy_(dm.normalizer.maximum)
+        LabelGaussianCallback(samples=2).fit(trained, dm.train_set)
+        module = trained.net.eval()
+    else:
+        module = load_model(ckpt).net
+    demos = load_demos(data, module.schema, "test", module.channel_min, module.channel_max)
+    return module, make_labeler(module), held_out_scenes(demos, module.schema)
+
+
 def schema_steps(module) -> int:
     return int(module.config.trajectory_shape[0])
+
+
+# --- under load -------------------------------------------------------------------------------------
+
+# the neighbour: another program's 2-thread torch matmul loop, with torch's and OpenMP's defaults
+LOAD_SCRIPT = """
+import sys, torch
+torch.set_num_threads({threads})
+a = torch.randn(512, 512)
+a @ a
+print("ready", flush=True)
+while True:
+    a @ a
+"""
+MODES = ("weaklfd", "default")  # the project's thread policy; torch's and OpenMP's own (OMP_WAIT_POLICY unset)
+WORKS = ("fit", "eval")
+
+
+def _untuned_env(environ=None) -> dict[str, str]:
+    """``environ`` without any thread or wait-policy setting: what a program run without weaklfd's policy gets."""
+    return {k: v for k, v in (os.environ if environ is None else environ).items()
+            if k not in (*THREAD_VARIABLES, "OMP_WAIT_POLICY", SETTING)}
+
+
+def mode_env(mode: str, threads: int | None = None) -> dict[str, str]:
+    """The environment of a measured process: ``weaklfd`` the CLI's (``threads`` or the available cores,
+    passive wait), ``default`` torch's and OpenMP's defaults (``WEAKLFD_THREADS=off``)."""
+    if mode == "weaklfd":
+        return thread_env(threads, _untuned_env())
+    if mode == "default":
+        return {**_untuned_env(), SETTING: "off"}
+    raise ValueError(f"unknown mode {mode!r}; modes are: {', '.join(MODES)}")
+
+
+class _Load:
+    """A ``threads``-thread matmul loop in a child process while the ``with`` block runs (started and warm
+    before it is entered)."""
+
+    def __init__(self, threads: int):
+        self.threads, self.process = threads, None
+
+    def __enter__(self):
+        self.process = subprocess.Popen([sys.executable, "-c", LOAD_SCRIPT.format(threads=self.threads)],
+                                        env=_untuned_env(), stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+        if self.process.stdout.readline().strip() != "ready":
+            self.__exit__()
+            raise RuntimeError("the CPU load process did not start")
+        return self
+
+    def __exit__(self, *exc):
+        self.process.kill()
+        self.process.wait()
+        self.process.stdout.close()
+
+
+def _timed(work) -> dict:
+    wall, cpu = time.perf_counter(), time.process_time()
+    work()
+    return {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu}
+
+
+def load_probe(data: str, recipe: str, steps: int, warmup: int, num: int, load_threads: int = 2) -> dict:
+    """One repeat, in this process (run by :func:`bench_load` in a child with the mode's environment):
+    ``{work: {"alone"|"beside": {"wall_s", "cpu_s"}}}`` for ``fit`` (seconds per Lightning fit step of
+    the recipe's model, after ``warmup`` steps) and ``eval`` (seconds of the single-label protocol with
+    ``num`` samples per scene and label); each alone, then beside a ``load_threads``-thread matmul loop."""
+    import torch
+
+    model = dict((yaml.safe_load(Path(recipe).read_text(encoding="utf-8")) or {}).get("model") or {})
+    base, dm = _module_and_loader(data, "dabbing", warmup + steps, **model)
+    network, labeler, scenes = _protocol(data, fresh=(copy.deepcopy(base), dm))
+
+    def fit() -> dict:
+        cpu, wall, _ = _fit_steps(copy.deepcopy(base), dm.train_dataloader(), steps, warmup)
+        return {"wall_s": wall, "cpu_s": cpu}
+
+    works = {"fit": fit, "eval": lambda: _timed(lambda: single_label_scores(network, labeler, scenes, num, 0))}
+    out = {}
+    for name, work in works.items():
+        out[name] = {"alone": work()}
+        with _Load(load_threads):
+            out[name]["beside"] = work()
+    return {"runs": out, "threads": torch.get_num_threads(), "interop_threads": torch.get_num_interop_threads(),
+            "wait_policy": os.environ.get("OMP_WAIT_POLICY")}
+
+
+def _child(mode: str, args: dict, threads: int | None) -> dict:
+    """:func:`load_probe` in a fresh interpreter with ``mode``'s environment (libgomp reads the wait policy
+    once, when torch loads it, so a mode cannot be switched inside one process)."""
+    script = ("import json, sys\nfrom weaklfd.threads import configure\nconfigure()  # as the CLI's main() does\n"
+              f"from weaklfd.bench import load_probe\nprint(json.dumps(load_probe(**{args!r})))\n")
+    done = subprocess.run([sys.executable, "-c", script], env=mode_env(mode, threads), capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"the {mode} probe failed: {done.stderr.strip().splitlines()[-1:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def bench_load(
+    data: str = "weak-label-lfd", recipe: str = "recipes/vae_weak.yaml", steps: int = 20, warmup: int = 5,
+    num: int = 100, repeats: int = 3, modes: tuple[str, ...] = MODES, threads: int | None = None,
+    load_threads: int = 2, report=None,
+) -> dict:
+    """Medians of a short fit and of the single-label protocol alone and beside a ``load_threads``-thread
+    matmul loop, for each thread ``mode`` (:data:`MODES`), and the ratios beside / alone.
+
+    Every repeat runs one child process per mode (the order of the modes alternating from repeat to
+    repeat), each measuring fit alone, fit beside the load, eval alone, eval beside the load, so that
+    other activity on the machine hits every case alike. ``cpu_per_wall`` alone shows the OpenMP
+    threads' spinning: above 1 the pool's idle threads burn a core between kernels.
+    """
+    args = {"data": data, "recipe": recipe, "steps": steps, "warmup": warmup, "num": num, "load_threads": load_threads}
+    runs = {m: [] for m in modes}
+    for k in range(repeats):
+        for mode in modes if k % 2 == 0 else modes[::-1]:
+            runs[mode].append(_child(mode, args, threads))
+            if report is not None:
+                r = runs[mode][-1]["runs"]
+                report(f"repeat {k + 1}/{repeats} {mode:8s} " + ", ".join(
+                    f"{w} {r[w]['alone']['wall_s']:.3f} -> {r[w]['beside']['wall_s']:.3f} s" for w in WORKS))
+    result = {"modes": {}, "settings": {**args, "repeats": repeats, "cores": available_cpus(), "threads": threads,
+                                        "load": f"a {load_threads}-thread torch matmul loop (512 x 512, torch defaults)"}}
+    for mode, probes in runs.items():
+        summary = {"threads": probes[0]["threads"], "interop_threads": probes[0]["interop_threads"],
+                   "wait_policy": probes[0]["wait_policy"], "runs": [p["runs"] for p in probes]}
+        for work in WORKS:
+            med = {c: {t: statistics.median(p["runs"][work][c][t] for p in probes) for t in ("wall_s", "cpu_s")}
+                   for c in ("alone", "beside")}
+            summary[work] = {**med, "ratio": med["beside"]["wall_s"] / med["alone"]["wall_s"],
+                             "cpu_per_wall_alone": med["alone"]["cpu_s"] / med["alone"]["wall_s"]}
+        result["modes"][mode] = summary
+    return result

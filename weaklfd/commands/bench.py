@@ -1,10 +1,13 @@
-"""``weaklfd bench train|profile|eval|build``: the project's benchmarks.
+"""``weaklfd bench train|profile|speedups|eval|build|load``: the project's benchmarks.
 
     weaklfd bench train --data weak-label-lfd --steps 60 --repeats 5
     weaklfd bench profile --steps 40                 # where a training step's time goes
     weaklfd bench speedups --recipe recipes/paper/vae_weak.yaml   # fused Adam + channels-last vs before
     weaklfd bench eval --num 1000                    # the 50,000-trajectory single-label protocol, FK throughput
     weaklfd bench build --repeats 3
+    weaklfd bench load --repeats 3 --out load.json   # fit and eval alone and beside a 2-thread CPU load
+
+Every count is checked when parsed: out of its range it is one line ``weaklfd: error: ...`` and exit 2.
 """
 
 from __future__ import annotations
@@ -13,38 +16,88 @@ import argparse
 
 from rich.console import Console
 
+# upper bounds: far above any useful run, low enough that a typo is refused rather than run for hours
+MAX_STEPS, MAX_WARMUP, MAX_REPEATS, MAX_NUM = 10_000, 1_000, 100, 100_000
+
+
+def bounded(minimum: int, maximum: int):
+    """An argparse type: an integer from ``minimum`` to ``maximum``, else a usage error naming the range."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(f"must be an integer from {minimum} to {maximum}, got {text!r}")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _data(p: argparse.ArgumentParser, built: bool = True) -> None:
+    p.add_argument("--data", default="weak-label-lfd",
+                   help="dataset folder" + (" (built if missing)" if built else "") + " (default: %(default)s)")
+
+
+def _task(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"), help="task (default: %(default)s)")
+
+
+def _counts(p: argparse.ArgumentParser, steps: int, warmup: int | None = None, repeats: int | None = None,
+            steps_help: str = "timed steps per run") -> None:
+    p.add_argument("--steps", type=bounded(1, MAX_STEPS), default=steps, help=f"{steps_help} (default: %(default)s)")
+    if warmup is not None:
+        p.add_argument("--warmup", type=bounded(0, MAX_WARMUP), default=warmup, help="untimed steps first (default: %(default)s)")
+    if repeats is not None:
+        p.add_argument("--repeats", type=bounded(1, MAX_REPEATS), default=repeats,
+                       help="interleaved runs of each; the medians are reported (default: %(default)s)")
+
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
-    p = verbs.add_parser("bench", help="benchmarks: training step overhead, dataset build time")
+    p = verbs.add_parser("bench", help="benchmarks: training step overhead, evaluation, dataset build, behaviour under load")
     which = p.add_subparsers(dest="bench", metavar="BENCH", required=True)
     t = which.add_parser("train", help="Lightning fit vs a plain PyTorch loop, milliseconds per step")
-    t.add_argument("--data", default="weak-label-lfd", help="dataset folder (built if missing)")
-    t.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))
-    t.add_argument("--steps", type=int, default=60, help="timed steps per run")
-    t.add_argument("--warmup", type=int, default=10, help="untimed steps first")
-    t.add_argument("--repeats", type=int, default=5, help="interleaved runs of each")
+    _data(t)
+    _task(t)
+    _counts(t, steps=60, warmup=10, repeats=5)
     t.set_defaults(run=_train)
     pr = which.add_parser("profile", help="where a plain training step's time goes (ms per step)")
-    pr.add_argument("--data", default="weak-label-lfd", help="dataset folder (built if missing)")
-    pr.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))
-    pr.add_argument("--steps", type=int, default=40, help="profiled steps")
+    _data(pr)
+    _task(pr)
+    _counts(pr, steps=40, steps_help="profiled steps")
     pr.set_defaults(run=_profile)
     sp = which.add_parser("speedups", help="fit steps before and after the speed-ups (fused Adam, channels-last convolutions)")
-    sp.add_argument("--data", default="weak-label-lfd", help="dataset folder (built if missing)")
-    sp.add_argument("--task", default="dabbing", choices=("dabbing", "pouring"))
+    _data(sp)
+    _task(sp)
     sp.add_argument("--recipe", default=None, help="a recipe whose model to time (default: the paper's VAE-weak)")
-    sp.add_argument("--steps", type=int, default=100, help="timed steps per run")
-    sp.add_argument("--warmup", type=int, default=10, help="untimed steps first")
-    sp.add_argument("--repeats", type=int, default=5, help="interleaved runs of each")
+    _counts(sp, steps=100, warmup=10, repeats=5)
     sp.set_defaults(run=_speedups)
     e = which.add_parser("eval", help="seconds of the full single-label protocol; FK throughput vs pytorch-kinematics")
-    e.add_argument("--data", default="weak-label-lfd", help="dataset folder")
+    _data(e, built=False)
     e.add_argument("--ckpt", default=None, help="a dabbing checkpoint (default: a fresh model; the cost does not depend on weights)")
-    e.add_argument("--num", type=int, default=1000, help="samples per test scene and label (paper: 1000)")
+    e.add_argument("--num", type=bounded(1, MAX_NUM), default=1000,
+                   help="samples per test scene and label (paper: 1000; default: %(default)s)")
     e.set_defaults(run=_eval)
     b = which.add_parser("build", help="seconds to build both datasets")
-    b.add_argument("--repeats", type=int, default=3)
+    b.add_argument("--repeats", type=bounded(1, MAX_REPEATS), default=3, help="builds; the median is reported (default: %(default)s)")
     b.set_defaults(run=_build)
+    lo = which.add_parser("load", help="a short fit and the single-label protocol alone and beside a 2-thread CPU load, "
+                          "with the project's thread policy and with torch's defaults")
+    _data(lo)
+    lo.add_argument("--recipe", default="recipes/vae_weak.yaml", help="the recipe whose model is fitted (default: %(default)s)")
+    _counts(lo, steps=20, warmup=5, repeats=3, steps_help="timed fit steps per run")
+    lo.add_argument("--num", type=bounded(1, MAX_NUM), default=100,
+                    help="evaluation samples per test scene and label (bench eval's protocol has 1000; default: %(default)s)")
+    lo.add_argument("--modes", nargs="+", default=["weaklfd", "default"], choices=("weaklfd", "default"),
+                    help="thread settings to measure: weaklfd (passive OpenMP wait, threads from the available cores), "
+                    "default (torch's and OpenMP's own) (default: both)")
+    lo.add_argument("--threads", type=bounded(1, 1024), default=None,
+                    help="torch threads in the weaklfd mode (default: the cores this process may use)")
+    lo.add_argument("--load-threads", type=bounded(1, 1024), default=2, help="threads of the matmul load (default: %(default)s)")
+    lo.add_argument("--out", default=None, help="also write the results as JSON to this file (default: none)")
+    lo.set_defaults(run=_load)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -108,10 +161,7 @@ def _profile(args: argparse.Namespace) -> int:
 
 def _eval(args: argparse.Namespace) -> int:
     from weaklfd.bench import bench_eval
-    from weaklfd.errors import WeakLFDError
 
-    if args.num < 1:
-        raise WeakLFDError(f"--num must be a positive integer, got {args.num}")
     r = bench_eval(args.data, args.ckpt, args.num)
     console = Console()
     console.print(f"single-label protocol: {r['scenes']} scenes x {r['num']} samples x 10 labels = {r['trajectories']:,} "
@@ -120,4 +170,41 @@ def _eval(args: argparse.Namespace) -> int:
     console.print(f"tool FK on {r['fk_poses']:,} generated poses: weaklfd {fk['weaklfd'] / 1e6:.2f} M poses/s, "
                   f"pytorch-kinematics forward_kinematics {fk['pytorch_kinematics'] / 1e6:.2f} M poses/s "
                   f"(x{fk['weaklfd'] / fk['pytorch_kinematics']:.1f}; max |difference| {r['fk_max_abs_diff']:.1e})")
+    return 0
+
+
+def _load(args: argparse.Namespace) -> int:
+    import subprocess
+
+    from weaklfd.bench import WORKS, bench_load
+    from weaklfd.evaluation import write_json
+
+    console = Console(soft_wrap=True)
+
+    def uptime() -> str:
+        try:
+            return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+        except OSError:
+            return "unknown"
+
+    before = uptime()
+    console.print(f"before: {before}", highlight=False)
+    r = bench_load(args.data, args.recipe, args.steps, args.warmup, args.num, args.repeats, tuple(args.modes),
+                   args.threads, args.load_threads, report=lambda line: console.print(line, highlight=False))
+    r["uptime"] = {"before": before, "after": uptime()}
+    console.print(f"after:  {r['uptime']['after']}", highlight=False)
+    st = r["settings"]
+    console.print(f"fit: {st['steps']} steps after {st['warmup']}; eval: 5 scenes x {st['num']} x 10 labels; "
+                  f"load: {st['load']}; cores available {st['cores']}; medians of {st['repeats']} repeats", highlight=False)
+    for mode, m in r["modes"].items():
+        console.print(f"{mode}: torch threads {m['threads']} (inter-op {m['interop_threads']}), "
+                      f"OMP_WAIT_POLICY {m['wait_policy'] or 'unset'}", highlight=False)
+        for work in WORKS:
+            w = m[work]
+            unit, scale = ("ms/step", 1000) if work == "fit" else ("s", 1)
+            console.print(f"  {work:4s} alone {scale * w['alone']['wall_s']:8.2f} {unit}, beside {scale * w['beside']['wall_s']:8.2f} "
+                          f"{unit}: x{w['ratio']:.2f} (CPU/wall alone {w['cpu_per_wall_alone']:.2f})", highlight=False)
+    if args.out:
+        write_json(args.out, r)
+        console.print(f"wrote {args.out}", highlight=False)
     return 0

@@ -117,9 +117,10 @@ class DemoSession:
 
     @staticmethod
     def verdict_rows(out) -> list[list[str]]:
-        """One row per sample: its number, then per specified group ``heuristic label`` and a mark."""
+        """One row per sample: its number (from 1, as the figure's marks and the CLI count), then per
+        specified group ``heuristic label`` and a mark."""
         rows = []
-        for k, verdict in enumerate(out.verdicts()):
+        for k, verdict in enumerate(out.verdicts(), start=1):
             cells = [str(k)]
             for name, v in verdict.items():
                 mark = "?" if v["ok"] is None else ("✓" if v["ok"] else "✗")
@@ -154,15 +155,18 @@ def build_app(session: DemoSession):
             with gr.Column(scale=1):
                 scene = gr.Dropdown(choices, value=choices[0], label="scene", elem_id="scene")
                 upload = gr.Image(type="numpy", label="or upload a 128x128 scene", sources=["upload"], height=160, elem_id="upload")
+            with gr.Column(scale=1):
                 spec = gr.Textbox(value=session.example_spec, label="specification", elem_id="spec")
                 num = gr.Slider(1, MAX_SAMPLES, value=5, step=1, label="samples", elem_id="num")
                 seed = gr.Number(value=0, precision=0, label="seed", elem_id="seed")
                 button = gr.Button("Generate", variant="primary", elem_id="generate")
-            with gr.Column(scale=3):
+            with gr.Column(scale=2):
                 status = gr.Markdown(elem_id="status")
-                figure = gr.Image(type="filepath", label="tool paths on the scene, joint positions and efforts", show_label=False, elem_id="figure")
-                verdicts = gr.Dataframe(headers=session.headers(session.example_spec), label="heuristic verdict per sample", elem_id="verdicts")
+                verdicts = gr.Dataframe(headers=session.headers(session.example_spec), label="heuristic verdict per sample (numbered as in the figure)",
+                                        elem_id="verdicts")
                 download = gr.File(label="trajectories (JSON)", elem_id="download")
+        # the figure (16:6, scene and fourteen joint plots) gets the page's full width: in a column its type shrank to unreadable
+        figure = gr.Image(type="filepath", label="tool paths on the scene, joint positions and efforts", show_label=False, elem_id="figure")
 
         def respond(scene_name, image, text, n, s):
             picked = image if scene_name == UPLOAD else None

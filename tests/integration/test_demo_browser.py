@@ -81,6 +81,12 @@ def test_a_specification_gives_the_figure_the_verdicts_and_the_json(page, tmp_pa
     assert page.eval_on_selector("#figure img", "img => img.complete && img.naturalWidth") == 1600
     table = page.inner_text("#verdicts")
     assert "speed (heuristic)" in table and table.count("✓") + table.count("✗") == 5 * 3
+    first_column = page.eval_on_selector_all("#verdicts [aria-colindex='1']:not([role=columnheader])", "cells => cells.map(c => c.innerText.trim())")
+    assert first_column == ["1", "2", "3", "4", "5"]  # numbered as the figure's marks and the CLI's verdict line
+    # the figure spans the page (less its margins), not a column beside the controls
+    shown = page.eval_on_selector("#figure img", "img => img.getBoundingClientRect().width")
+    page_width = page.eval_on_selector("#spec", "el => el.closest('.main, .contain, body').getBoundingClientRect().width")
+    assert shown >= 0.85 * page_width, (shown, page_width)
     assert ".json" in page.inner_text("#download")
     shot = tmp_path / "demo.png"
     page.screenshot(path=str(shot), full_page=True)

@@ -32,6 +32,7 @@ def test_a_request_gives_the_figure_the_verdicts_and_the_json(session):
     record = json.loads(open(json_path).read())
     assert record["labels"] == {"lateral": "left", "force": "hard", "speed": "slow"} and len(record["trajectories"]) == 4
     assert len(rows) == 4 and all(len(r) == 4 for r in rows)
+    assert [r[0] for r in rows] == ["1", "2", "3", "4"]  # numbered as the figure's marks and the CLI's verdict line
     assert all(cell.split()[-1] in "✓✗" for r in rows for cell in r[1:])
     assert status.startswith("Read as **lateral = left, force = hard, speed = slow**; the heuristics agree")
     assert session.headers("press hard and slowly left of the cube") == ["sample", "lateral (heuristic)", "force (heuristic)", "speed (heuristic)"]
@@ -70,6 +71,24 @@ def test_the_page_is_built_around_the_session(session):
     ids = {getattr(b, "elem_id", None) for b in app.blocks.values()}
     assert {"scene", "upload", "spec", "num", "seed", "generate", "figure", "verdicts", "download", "status"} <= ids
     del build
+
+
+@pytest.mark.skipif(importlib.util.find_spec("gradio") is None, reason="gradio (the demo extra) is not installed")
+def test_the_figure_has_the_page_s_full_width(session):
+    """The figure is a child of the page's top level, not of a column that shares a row with the controls."""
+    from weaklfd.demo import build_app
+
+    app = build_app(session)
+    figure = next(b for b in app.blocks.values() if getattr(b, "elem_id", None) == "figure")
+    assert figure.parent is app and figure in app.children
+
+
+def test_the_demo_figure_carries_the_verdict_marks(session):
+    png, rows, _, _ = session.run("test scene 101", None, "press hard and slowly left of the cube", 3, 0)
+    out = session.model.generate(session.scenes["test scene 101"], "press hard and slowly left of the cube", 3, 0)
+    scene = out.figure().axes[0]
+    assert scene.get_legend() is not None
+    assert {t.get_text() for t in scene.texts if t.get_text().isdigit()} == {r[0] for r in rows} == {"1", "2", "3"}
 
 
 def test_cli_demo_errors_are_one_line(tmp_path, capsys):

@@ -31,11 +31,11 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from datamodules.card import SplitSummary, render_card
-from datamodules.staging import clean_stale
+from datamodules.staging import foreign_entries, staged_folder
 from datamodules.validate import CARD_FILE, JOINT_COLUMNS, STATS_FILE, validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError, WeakLFDError
 from weaklfd.robot.metadata import write_metadata
-from weaklfd.schema import JOINT_NAMES, T_STEPS, VARIABILITIES, TaskSchema, task_schema
+from weaklfd.schema import JOINT_NAMES, METADATA_FILE, T_STEPS, TASKS, VARIABILITIES, TaskSchema, task_schema
 from weaklfd.sim.demonstrations import check_demos_per_label, recording_metadata
 from weaklfd.sim.labels import check_cooccurrence
 
@@ -128,7 +128,8 @@ def write_folder(
 
 
 def check_target(out_dir: Path, overwrite: bool) -> None:
-    """DatasetError when ``out_dir`` may not be (re)placed by a new dataset folder."""
+    """DatasetError when ``out_dir`` may not be (re)placed by a new dataset folder: it exists without
+    ``--overwrite``, or it holds anything a dataset build or import does not write (a user's files)."""
     if not out_dir.exists():
         return
     if not overwrite:
@@ -137,42 +138,19 @@ def check_target(out_dir: Path, overwrite: bool) -> None:
         raise DatasetError(f"{out_dir} exists and is not a folder; refusing to replace it")
     if any(out_dir.iterdir()) and not (out_dir / CARD_FILE).is_file():
         raise DatasetError(f"{out_dir} exists and is not a dataset folder (no {CARD_FILE}); refusing to replace it")
+    foreign = foreign_entries(out_dir, _dataset_entry)
+    if foreign:
+        raise DatasetError(f"{out_dir} holds {foreign[0]}, which no dataset build writes; refusing to replace the folder "
+                           "(move it away or choose another --out)")
 
 
-@contextmanager
-def staged_folder(out_dir: str | Path, overwrite: bool = False) -> Iterator[Path]:
-    """Yield a temporary sibling folder that replaces ``out_dir`` only if the block completes.
-
-    On any exception (KeyboardInterrupt included) the temporary folder is removed and ``out_dir``
-    is left as it was. An existing ``out_dir`` is swapped out only once the new one is complete.
-
-    Args:
-        out_dir: the final folder.
-        overwrite: replace an existing dataset folder instead of raising DatasetError.
-    """
-    out_dir = Path(out_dir)
-    clean_stale(out_dir)  # what builds killed earlier left (datamodules/staging.py)
-    check_target(out_dir, overwrite)
-    tmp = out_dir.with_name(f"{out_dir.name}.tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)  # a leftover of this very process id
-    tmp.mkdir(parents=True)
-    try:
-        yield tmp
-        check_target(out_dir, overwrite)  # it may have appeared meanwhile
-        if out_dir.exists():
-            old = out_dir.with_name(f"{out_dir.name}.old-{os.getpid()}")
-            os.replace(out_dir, old)
-            try:
-                os.replace(tmp, out_dir)
-            except BaseException:
-                os.replace(old, out_dir)
-                raise
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+def _dataset_entry(relative: Path) -> bool:
+    """Whether a path inside a dataset folder is one that a build or import writes."""
+    parts = relative.parts
+    if len(parts) == 1:
+        return parts[0] in (CARD_FILE, ".gitattributes") or parts[0] in TASKS
+    return (len(parts) == 2 and parts[0] in TASKS
+            and (parts[1] in (STATS_FILE, METADATA_FILE) or parts[1].endswith(".parquet")))
 
 
 def _default_simulate() -> SimulateFn:
@@ -277,7 +255,7 @@ def build_dataset(
         TextColumn("{task.description:>8}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=Console(stderr=True), disable=not progress,
     )
-    with staged_folder(out, overwrite) as tmp, bar:
+    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp, bar:
         splits_by_task = {}
         for task in tasks:
             schema = task_schema(task)

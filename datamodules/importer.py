@@ -20,15 +20,18 @@ is read and validated before anything is written, and the folder appears atomica
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from datamodules.build import check_target, staged_folder, write_folder
+from datamodules.build import check_target, write_folder
+from datamodules.staging import staged_folder
 from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
+from weaklfd.limits import MAX_RAW_BYTES, check_file, check_image_header
 from weaklfd.metrics.segmentation import object_centroid
 from weaklfd.robot.metadata import imported_metadata
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
@@ -46,6 +49,7 @@ def read_frame(path: Path) -> np.ndarray:
     """frame.png -> (128, 128, 3) uint8 RGB; DatasetError for anything else."""
     if not path.is_file():
         raise DatasetError(f"{path}: missing (the first camera frame, {IMAGE_SIZE}x{IMAGE_SIZE} RGB PNG)")
+    check_image_header(path, "frame")  # bounded size and pixel count before decoding
     with path.open("rb") as f:
         magic = f.read(len(PNG_MAGIC))
     if magic != PNG_MAGIC:  # OpenCV reads a JPEG (lossy) whatever its name: refuse what is not a PNG
@@ -69,6 +73,7 @@ def read_trajectory(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     if csv.is_file() == npz.is_file():
         what = "both trajectory.csv and trajectory.npz" if csv.is_file() else "no trajectory.csv or trajectory.npz"
         raise DatasetError(f"{folder}: {what}; give exactly one")
+    check_file(csv if csv.is_file() else npz, MAX_RAW_BYTES, "trajectory file")
     if csv.is_file():
         try:
             with csv.open(encoding="utf-8-sig") as f:
@@ -91,9 +96,11 @@ def read_trajectory(folder: Path) -> tuple[np.ndarray, np.ndarray]:
             positions, efforts = arrays["joint_positions"], arrays["joint_efforts"]
     except KeyError as err:
         raise DatasetError(f"{npz}: missing array {err}; expected joint_positions and joint_efforts") from None
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
         raise DatasetError(f"{npz}: not a readable .npz ({' '.join(str(err).split())})") from None
     for name, arr in (("joint_positions", positions), ("joint_efforts", efforts)):
+        if arr.dtype.kind not in "fiu":
+            raise DatasetError(f"{npz}: {name} holds {arr.dtype} values, expected numbers")
         if arr.ndim != 2 or arr.shape[1] != N_JOINTS or arr.shape[0] == 0:
             raise DatasetError(f"{npz}: {name} has shape {arr.shape}, expected (T, {N_JOINTS})")
     if positions.shape != efforts.shape:
@@ -204,7 +211,7 @@ def import_recordings(
         meta = imported_metadata(raw)  # RAW_DIR/robot.json, optional
     except ValueError as err:
         raise DatasetError(str(err)) from None
-    with staged_folder(out, overwrite) as tmp:
+    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp:
         write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
         validate_dataset_dir(tmp)
     return out

@@ -1,6 +1,7 @@
-"""Leftovers of interrupted folder builds: ``<out>.tmp-<pid>`` staging and ``<out>.old-<pid>`` swap folders.
+"""Folders written whole: staged beside their target, swapped in complete, their leftovers cleaned.
 
-:func:`datamodules.build.staged_folder` writes into ``<out>.tmp-<pid>`` and, with ``--overwrite``,
+Dataset builds and imports (:mod:`datamodules.build`) and model exports (:mod:`weaklfd.pretrained`)
+write through :func:`staged_folder`. It writes into ``<out>.tmp-<pid>`` and, with ``--overwrite``,
 moves the previous folder to ``<out>.old-<pid>`` for the moment of the swap. A process killed with
 ``kill -9`` runs no cleanup, so the next build calls :func:`clean_stale` first: a staging folder of a
 dead process is removed; a swap folder of a dead process is removed when ``<out>`` exists, and moved
@@ -13,6 +14,8 @@ from __future__ import annotations
 import os
 import re
 import shutil
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -58,3 +61,47 @@ def clean_stale(out_dir: str | Path) -> list[Path]:
             shutil.rmtree(path, ignore_errors=True)
         handled.append(path)
     return handled
+
+
+def foreign_entries(folder: Path, ours: Callable[[Path], bool]) -> list[str]:
+    """Paths (relative, sorted) inside ``folder`` that ``ours`` does not recognise as written by weaklfd;
+    a symbolic link is never ours (replacing the folder would drop what it points to from view)."""
+    found = []
+    for path in sorted(folder.rglob("*")):
+        relative = path.relative_to(folder)
+        if path.is_symlink() or not ours(relative):
+            found.append(str(relative))
+    return found
+
+
+@contextmanager
+def staged_folder(out_dir: str | Path, check: Callable[[Path], None]) -> Iterator[Path]:
+    """Yield a temporary sibling folder that replaces ``out_dir`` only if the block completes.
+
+    On any exception (KeyboardInterrupt included) the temporary folder is removed and ``out_dir``
+    is left as it was. An existing ``out_dir`` is swapped out only once the new one is complete,
+    and only if ``check(out_dir)`` (which raises to refuse) lets it, before and after the block.
+    """
+    out_dir = Path(out_dir)
+    clean_stale(out_dir)  # what writes killed earlier left
+    check(out_dir)
+    tmp = out_dir.with_name(f"{out_dir.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)  # a leftover of this very process id
+    tmp.mkdir(parents=True)
+    try:
+        yield tmp
+        check(out_dir)  # it may have appeared meanwhile
+        if out_dir.exists():
+            old = out_dir.with_name(f"{out_dir.name}.old-{os.getpid()}")
+            os.replace(out_dir, old)
+            try:
+                os.replace(tmp, out_dir)
+            except BaseException:
+                os.replace(old, out_dir)
+                raise
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

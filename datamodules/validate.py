@@ -22,7 +22,9 @@ import yaml
 from PIL import Image as PILImage
 
 from weaklfd.errors import DatasetError
-from weaklfd.schema import IMAGE_SIZE, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
+from weaklfd.limits import MAX_JSON_BYTES, check_file
+from weaklfd.robot.metadata import load_metadata
+from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, METADATA_FILE, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
 
 JOINT_COLUMNS = ("joint_positions", "joint_efforts")
 STATS_FILE = "stats.json"
@@ -184,7 +186,11 @@ def validate_columns(columns_or_dataset: Any, schema: TaskSchema, where: str = "
 
 def read_card_metadata(card: Path) -> dict:
     """The YAML front matter of a dataset card as a dict; DatasetError when absent or malformed."""
-    text = card.read_text(encoding="utf-8")
+    check_file(card, MAX_JSON_BYTES, "dataset card")
+    try:
+        text = card.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise DatasetError(f"{card}: not UTF-8 text ({err.reason} at byte {err.start})") from None
     lines = text.splitlines()
     if not lines or lines[0].strip() != "---" or "---" not in (line.strip() for line in lines[1:]):
         raise DatasetError(f"{card}: no YAML front matter (a block between '---' lines at the top)")
@@ -206,6 +212,7 @@ def _check_stats(path: Path) -> None:
     """stats.json: for each joint column, min/max/mean/std as 7 finite numbers, min <= max, std >= 0."""
     if not path.is_file():
         raise DatasetError(f"{path}: missing (per-channel normalisation stats over the train split)")
+    check_file(path, MAX_JSON_BYTES, "stats file")
     try:
         stats = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
@@ -228,6 +235,9 @@ def _check_stats(path: Path) -> None:
             raise DatasetError(f"{path}: {name}.min is above {name}.max for some joint")
         if any(v < 0 for v in entry["std"]):
             raise DatasetError(f"{path}: {name}.std is negative for some joint")
+        flat = [JOINT_NAMES[j] for j, (lo, hi) in enumerate(zip(entry["min"], entry["max"])) if not hi - lo > 1e-9]
+        if flat:  # the trajectories are scaled by max - min: a zero range divides by zero
+            raise DatasetError(f"{path}: {name} has a zero range (min == max) for {flat[0]}; a constant channel cannot be normalised")
 
 
 def validate_dataset_dir(path: str | Path, task: str | None = None) -> None:
@@ -268,7 +278,14 @@ def validate_dataset_dir(path: str | Path, task: str | None = None) -> None:
             if not isinstance(entry, dict) or "split" not in entry or "path" not in entry:
                 raise DatasetError(f"{card}: config {name!r} has a data_files entry without split and path")
             patterns = entry["path"] if isinstance(entry["path"], list) else [entry["path"]]
+            for pattern in patterns:
+                parts = Path(str(pattern)).parts
+                if not isinstance(pattern, str) or not parts or Path(pattern).is_absolute() or ".." in parts:
+                    raise DatasetError(f"{card}: config {name!r}: data_files path {pattern!r} must be a relative path inside the dataset folder")
             files = sorted({f for pattern in patterns for f in root.glob(str(pattern)) if f.is_file()})
+            outside = [f for f in files if not f.resolve().is_relative_to(root.resolve())]
+            if outside:
+                raise DatasetError(f"{outside[0]}: links out of the dataset folder {root}; refusing to read it")
             if not files:
                 where = f"config {name!r}, split {entry['split']!r}"
                 raise DatasetError(f"{root}: no file matches {', '.join(map(str, patterns))} ({where})")
@@ -276,6 +293,11 @@ def validate_dataset_dir(path: str | Path, task: str | None = None) -> None:
         if "train" not in splits:
             raise DatasetError(f"{card}: config {name!r} has no train split")
         _check_stats(root / str(name) / STATS_FILE)
+        if (root / str(name) / METADATA_FILE).exists():  # the camera and arm the rows were recorded with
+            try:
+                load_metadata(root / str(name) / METADATA_FILE)
+            except ValueError as err:
+                raise DatasetError(" ".join(str(err).split())) from None
         for files in splits.values():
             matched.update(files)
             if task is None or name == task:

@@ -12,7 +12,6 @@ The outputs of one call, all in ``out_dir``:
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from pathlib import Path
 
@@ -20,10 +19,8 @@ from weaklfd.atomic import atomic_files
 from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 from weaklfd.errors import WeakLFDError
 from weaklfd.images import read_scene_image
+from weaklfd.limits import MAX_GENERATE, check_rate_hz  # 1000 x 240 steps is ~50 MB of JSON: more is a batch job
 from weaklfd.pretrained import load_model
-
-MAX_NUM = 1000  # trajectories per call: 1000 x 240 steps is ~50 MB of JSON; more is a batch job, not a CLI call
-
 
 def generate_files(
     ckpt: str | Path,
@@ -61,10 +58,9 @@ def generate_files(
     resolve_sampler(sampler, "--sampler")  # the flags' names in the one error line
     check_spread(spread, "--spread")
     check_emphasis(emphasis, "--emphasis")
-    if not 1 <= num <= MAX_NUM:
-        raise WeakLFDError(f"--num must be between 1 and {MAX_NUM}, got {num}")
-    if not (math.isfinite(rate_hz) and rate_hz > 0):
-        raise WeakLFDError(f"--rate-hz must be a positive number, got {rate_hz}")
+    if not 1 <= num <= MAX_GENERATE:
+        raise WeakLFDError(f"--num must be between 1 and {MAX_GENERATE}, got {num}")
+    rate_hz = check_rate_hz(rate_hz)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise WeakLFDError(f"--out {out_dir} exists and is not a folder")

@@ -15,13 +15,13 @@ import huggingface_hub
 from huggingface_hub.errors import HfHubHTTPError, HFValidationError, LocalTokenNotFoundError
 
 from datamodules.validate import validate_dataset_dir
-from weaklfd.errors import WeakLFDError
+from weaklfd.errors import WeakLFDError, blank_secrets, register_secret
 
 _LOGIN_HINT = "set HF_TOKEN or run `hf auth login`, and check the network"
 
 
 def _one_line(err: BaseException, limit: int = 240) -> str:
-    text = " ".join(str(err).split()) or type(err).__name__
+    text = blank_secrets(" ".join(str(err).split())) or type(err).__name__
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
@@ -40,9 +40,10 @@ def _transport_errors() -> tuple[type[BaseException], ...]:
 def hub_errors(action: str, repo_id: str, secret: str | None = None) -> Iterator[None]:
     """Every Hub failure inside the block as one WeakLFDError line (``action``: "pushing",
     "publishing"), with ``secret`` (a token) blanked from the messages should a library echo it."""
+    register_secret(secret)
+
     def text(err: BaseException) -> str:
-        line = _one_line(err)
-        return line.replace(secret, "***") if secret else line
+        return _one_line(err)  # every known token blanked (weaklfd.errors.blank_secrets)
 
     try:
         yield
@@ -81,7 +82,7 @@ def push_dataset(path: str | Path, repo_id: str, token: str | None = None, priva
     if not token:
         raise WeakLFDError(f"no Hugging Face token to push {repo_id} with ({_LOGIN_HINT})")
     api = huggingface_hub.HfApi(token=token)
-    with hub_errors("pushing", repo_id):
+    with hub_errors("pushing", repo_id, secret=token):
         repo_url = api.create_repo(repo_id, repo_type="dataset", exist_ok=True, private=private)
         api.upload_folder(folder_path=str(path), repo_id=repo_id, repo_type="dataset")
     if isinstance(repo_url, str):  # RepoUrl is a str

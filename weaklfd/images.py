@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from weaklfd.errors import WeakLFDError
+from weaklfd.limits import check_image_header
 from weaklfd.schema import IMAGE_SIZE
 
 
@@ -19,8 +20,9 @@ class ImageError(WeakLFDError, ValueError):
 def read_scene_image(path: str | Path) -> np.ndarray:
     """(128, 128, 3) uint8 RGB from an image file; ImageError otherwise."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ImageError(f"scene image {path} does not exist")
+    check_image_header(path, "scene image")  # a regular file of bounded size and pixel count, before decoding
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if image is None:
         raise ImageError(f"{path} is not an image OpenCV can read")

@@ -24,6 +24,7 @@ Usage::
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -44,12 +45,14 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from datamodules.datamodule import load_local
+from datamodules.staging import foreign_entries, staged_folder
 from datamodules.validate import validate_dataset_dir
 from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 from weaklfd.errors import ConfigError, WeakLFDError
 from weaklfd.hub import _one_line, _transport_errors
 from weaklfd.images import to_image_tensor
+from weaklfd.limits import MAX_GENERATE, MAX_JSON_BYTES, MAX_MODEL_BYTES, check_count, check_file, check_fraction, check_rate_hz, read_json_file
 from weaklfd.model import ModelConfig, WeakLabelNet
 from weaklfd.model.upgrade import DATA, MODULE_ARGUMENTS, is_flat, network_state, upgrade_hparams
 from weaklfd.provenance import FAMILIES, package_version, sha256_file, variant_name
@@ -119,6 +122,17 @@ def _checked(build, where: str) -> ModelConfig:
 def _network(config: ModelConfig, state: dict, where: str) -> WeakLabelNet:
     """The network of ``config`` with ``state`` loaded strictly (floats copied into float32)."""
     net = WeakLabelNet(config)
+    expected = net.state_dict()
+    for name, tensor in state.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise PretrainedError(f"the weights of {where}: {name} is a {type(tensor).__name__}, not a tensor")
+        if name in expected and tensor.is_floating_point() != expected[name].is_floating_point():
+            raise PretrainedError(f"the weights of {where}: {name} is stored as {str(tensor.dtype)[6:]}, "
+                                  f"expected {str(expected[name].dtype)[6:]}")
+    bad = [name for name, tensor in state.items() if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all())]
+    if bad:
+        raise PretrainedError(f"the weights of {where} hold NaN or inf ({len(bad)} tensors, e.g. {bad[0]}): "
+                              "a diverged or damaged model cannot generate")
     try:
         net.load_state_dict(state, strict=True)
     except RuntimeError as err:
@@ -221,8 +235,9 @@ class WeakLabelModel(
         sampler = resolve_sampler(sampler)
         spread = check_spread(spread)
         emphasis = check_emphasis(emphasis)
-        if int(num) < 1:
-            raise WeakLFDError(f"num must be at least 1, got {num}")
+        num = check_count(num, "num", MAX_GENERATE)
+        seed = check_count(seed, "seed", 2**32 - 1, minimum=0)
+        rate_hz = check_rate_hz(rate_hz)
         words = self.parse(spec) if isinstance(spec, str) else dict(spec)
         indices = spec_to_indices(words, self.schema)
         tensor, rgb = to_image_tensor(image)
@@ -327,6 +342,8 @@ class WeakLabelModel(
                 raise PretrainedError(f"no export folder {name}, and it is not a Hub repo id (user/name)")
         elif not (Path(name) / CONFIG_FILE).is_file():
             raise PretrainedError(f"{name} has no {CONFIG_FILE}: not a weaklfd export folder (make one with `weaklfd export`)")
+        else:
+            read_json_file(Path(name) / CONFIG_FILE, CONFIG_FILE)  # bounded, strict JSON, before the mixin parses it
         try:
             return super().from_pretrained(name, **kwargs)
         except (PretrainedError, WeakLFDError):
@@ -356,10 +373,13 @@ class WeakLabelModel(
         """Build the model from a parsed ``config.json`` and a ``model.safetensors`` file."""
         if not isinstance(config, dict) or config.get("format") != FORMAT:
             raise PretrainedError(f"{source or 'the config'} is not a weaklfd export (config.json has no format {FORMAT!r})")
+        if not isinstance(config.get("format_version", 0), int) or isinstance(config.get("format_version"), bool):
+            raise PretrainedError(f"{source}: config.json's format_version is {config.get('format_version')!r}, not an integer")
         if int(config.get("format_version", 0)) > FORMAT_VERSION:
             raise PretrainedError(f"{source} is export format {config['format_version']}; this weaklfd reads up to {FORMAT_VERSION}")
         if not Path(weights).is_file():
             raise PretrainedError(f"{source} has no {WEIGHTS_FILE}")
+        check_file(weights, MAX_MODEL_BYTES, WEIGHTS_FILE)
         try:
             state = load_file(str(weights), device="cpu")
         except (SafetensorError, OSError, ValueError) as err:
@@ -402,7 +422,7 @@ class WeakLabelModel(
 def load_model(source: str | Path, task: str | None = None) -> WeakLabelModel:
     """The one way to a model: a Lightning checkpoint (.ckpt, read once, tensors only), an export folder or a
     Hub repo id; ``task``, when given, is the task it must have been trained on."""
-    if os.path.isfile(str(source)) or str(source).endswith(".ckpt"):
+    if (os.path.exists(str(source)) and not os.path.isdir(str(source))) or str(source).endswith(".ckpt"):
         model = WeakLabelModel.from_checkpoint(source, task=task)
     else:
         model = WeakLabelModel.from_pretrained(source)
@@ -488,6 +508,72 @@ def label_agreement(a: WeakLabelModel, b: WeakLabelModel, scenes: list[np.ndarra
     }
 
 
+EXPORT_FILES = (CONFIG_FILE, WEIGHTS_FILE, RECIPE_FILE, "README.md", ".gitattributes")
+
+
+def _export_entry(relative: Path) -> bool:
+    """Whether a path inside an export folder is one that ``weaklfd export`` (or ``card``) writes."""
+    parts = relative.parts
+    if parts[0] == EXAMPLES_DIR:
+        return len(parts) == 1 or (len(parts) == 2 and parts[1].endswith(".png"))
+    return len(parts) == 1 and parts[0] in EXPORT_FILES
+
+
+def _check_export_target(out_dir: Path, overwrite: bool) -> None:
+    """PretrainedError when ``out_dir`` may not be (re)placed by an export: it exists without
+    ``overwrite``, is not an export folder, or holds files an export does not write."""
+    if not out_dir.exists():
+        return
+    if not overwrite:
+        raise PretrainedError(f"{out_dir} exists; pass --overwrite to replace it")
+    if not out_dir.is_dir():
+        raise PretrainedError(f"{out_dir} exists and is not a folder; refusing to replace it")
+    if not any(out_dir.iterdir()):
+        return
+    try:
+        config = read_json_file(out_dir / CONFIG_FILE, CONFIG_FILE)
+    except WeakLFDError:
+        config = None
+    if not isinstance(config, dict) or config.get("format") != FORMAT:
+        raise PretrainedError(f"{out_dir} exists and is not a weaklfd export folder (no {CONFIG_FILE} of format "
+                              f"{FORMAT!r}); refusing to replace it")
+    foreign = foreign_entries(out_dir, _export_entry)
+    if foreign:
+        raise PretrainedError(f"{out_dir} holds {foreign[0]}, which no export writes; refusing to replace the folder "
+                              "(move it away or choose another --out)")
+
+
+def _write_export(model: "WeakLabelModel", stage: Path, dtype: str, recipe: Path | None, scenes: list, check_num: int,
+                  min_agreement: float) -> dict[str, Any]:
+    """Write the export's files into the staging folder ``stage``; the float16 check on what was written."""
+    if recipe is not None:
+        shutil.copyfile(recipe, stage / RECIPE_FILE)
+    for scene_id, image in scenes:
+        (stage / EXAMPLES_DIR).mkdir(exist_ok=True)
+        if not cv2.imwrite(str(stage / EXAMPLES_DIR / f"{model.task}-scene-{scene_id}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+            raise OSError(errno.EIO, "an example scene could not be written")
+    result: dict[str, Any] = {"dtype": dtype}
+    if dtype == "float16":
+        model._save_dtype = "float16"
+        model._save_pretrained(stage)  # weights and config first, then the check on what was written
+        del model._save_dtype
+        half = WeakLabelModel.from_pretrained(stage)
+        check = label_agreement(model, half, [im for _, im in scenes], num=check_num)
+        result["check"] = check
+        if check["agreement"] is None or check["agreement"] < min_agreement:
+            raise PretrainedError(
+                f"the float16 export generates other heuristic labels than the checkpoint in "
+                f"{1 - (check['agreement'] or 0):.2%} of {check['classes_compared']} cases (allowed: {1 - min_agreement:.2%}); export float32"
+            )
+        model.info["float16_check"] = check
+    model._save_dtype = dtype
+    model._save_pretrained(stage)
+    del model._save_dtype
+    WeakLabelModel.from_pretrained(stage)  # what was written loads
+    _default_mode(stage)
+    return result
+
+
 def export_checkpoint(
     ckpt: str | Path,
     out_dir: str | Path,
@@ -518,8 +604,9 @@ def export_checkpoint(
     if dtype not in DTYPES:
         raise PretrainedError(f"unknown dtype {dtype!r}; choose one of {', '.join(DTYPES)}")
     out_dir = Path(out_dir)
-    if out_dir.exists() and not overwrite:
-        raise PretrainedError(f"{out_dir} exists; pass --overwrite to replace it")
+    check_count(check_num, "--check-num", MAX_GENERATE)
+    min_agreement = check_fraction(min_agreement, "--min-agreement")
+    _check_export_target(out_dir, overwrite)
     if dtype == "float16" and data is None:
         raise PretrainedError("a float16 export is checked on test scenes: give --data DATASET_FOLDER")
 
@@ -530,38 +617,11 @@ def export_checkpoint(
         raise PretrainedError(f"{ckpt} has no label Gaussians (train at least one epoch): it could not generate from labels")
     scenes = scene_images(data, model.task) if data is not None else []
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.tmp-", dir=out_dir.parent))
     try:
-        if recipe is not None:
-            shutil.copyfile(recipe, stage / RECIPE_FILE)
-        for scene_id, image in scenes:
-            (stage / EXAMPLES_DIR).mkdir(exist_ok=True)
-            cv2.imwrite(str(stage / EXAMPLES_DIR / f"{model.task}-scene-{scene_id}.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
-        result: dict[str, Any] = {"dtype": dtype}
-        if dtype == "float16":
-            model._save_dtype = "float16"
-            model._save_pretrained(stage)  # weights and config first, then the check on what was written
-            del model._save_dtype
-            half = WeakLabelModel.from_pretrained(stage)
-            check = label_agreement(model, half, [im for _, im in scenes], num=check_num)
-            result["check"] = check
-            if check["agreement"] is None or check["agreement"] < min_agreement:
-                raise PretrainedError(
-                    f"the float16 export generates other heuristic labels than the checkpoint in "
-                    f"{1 - (check['agreement'] or 0):.2%} of {check['classes_compared']} cases (allowed: {1 - min_agreement:.2%}); export float32"
-                )
-            model.info["float16_check"] = check
-        model._save_dtype = dtype
-        model._save_pretrained(stage)
-        del model._save_dtype
-        WeakLabelModel.from_pretrained(stage)  # what was written loads
-        _default_mode(stage)  # mkdtemp makes its folder 0700
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        os.replace(stage, out_dir)
-    finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)
+        with staged_folder(out_dir, lambda target: _check_export_target(target, overwrite)) as stage:
+            result = _write_export(model, stage, dtype, recipe, scenes, check_num, min_agreement)
+    except OSError as err:  # a full disk, a read-only folder: nothing is left behind (staged_folder)
+        raise PretrainedError(f"cannot write the export {out_dir}: {err.strerror or _one_line(err)}") from None
     result["path"] = out_dir
     result["bytes"] = (out_dir / WEIGHTS_FILE).stat().st_size
     result["total_bytes"] = sum(p.stat().st_size for p in out_dir.rglob("*") if p.is_file())

@@ -44,6 +44,7 @@ AMBIGUOUS: dict[str, str] = {
     " write 'hard' or 'firmly' for a firm press, 'soft' or 'gently' for a light one",
 }
 
+MAX_SPEC_CHARS = 1_000  # a specification is a sentence
 _WORD = re.compile(r"\w+")  # punctuation and hyphens split words: "red-cup," -> red, cup
 
 
@@ -104,6 +105,10 @@ def parse_spec(text: str, schema: TaskSchema) -> dict[str, str]:
         >>> parse_spec("Press hard, and slowly, left of the cube.", DABBING)
         {'lateral': 'left', 'force': 'hard', 'speed': 'slow'}
     """
+    if not isinstance(text, str):
+        raise SpecError(f"a specification is text such as \"press softly behind the cube\", got a {type(text).__name__}")
+    if len(text) > MAX_SPEC_CHARS:
+        raise SpecError(f"a specification is at most {MAX_SPEC_CHARS} characters, got {len(text)}")
     phrases = _phrases(schema)
     longest = max(len(p) for p in phrases)
     tokens = _WORD.findall(text.lower())

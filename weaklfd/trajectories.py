@@ -20,6 +20,7 @@ from PIL import Image
 
 from weaklfd.atomic import atomic_path
 from weaklfd.conditioning import draws_note
+from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.segmentation import object_centroids
@@ -181,7 +182,11 @@ class GeneratedTrajectories:
 
     def to_json(self, path: str | Path | None = None) -> str | Path:
         """The JSON text; written to ``path`` (atomically) and the path returned when one is given."""
-        text = json.dumps(self.record())
+        try:
+            text = json.dumps(self.record(), allow_nan=False)  # strict JSON: a reader of JSON need not know NaN
+        except ValueError:
+            raise WeakLFDError("the generated trajectories hold NaN or inf; nothing is written (the model's "
+                               "output overflowed)") from None
         if path is None:
             return text
         return _write_atomic(Path(path), lambda p: p.write_text(text))

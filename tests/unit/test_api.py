@@ -72,8 +72,14 @@ def test_every_image_form_gives_the_same_trajectories(export32, dataset_dir, tmp
         model.generate(np.zeros((64, 64, 3), np.uint8), "press hard")
     with pytest.raises(weaklfd.WeakLFDError, match="unknown word 'wobbly'"):
         model.generate(rgb, "press wobbly")
-    with pytest.raises(weaklfd.WeakLFDError, match="num must be at least 1"):
-        model.generate(rgb, "press hard", num=0)
+    for num in (0, -1, 10**6, 2.5, "many"):
+        with pytest.raises(weaklfd.WeakLFDError, match="num must be an integer from 1 to 1000"):
+            model.generate(rgb, "press hard", num=num)
+    with pytest.raises(weaklfd.WeakLFDError, match=r"seed must be an integer from 0 to 4294967295, got -1"):
+        model.generate(rgb, "press hard", seed=-1)
+    for rate in (0, 1e-320, float("nan"), float("inf")):
+        with pytest.raises(weaklfd.WeakLFDError, match="--rate-hz must be a positive number"):
+            model.generate(rgb, "press hard", rate_hz=rate)
 
 
 def test_the_result_writes_json_npz_png_and_judges_its_samples(export32, dataset_dir, tmp_path):

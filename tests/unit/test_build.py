@@ -155,9 +155,9 @@ def test_card_metadata_and_prose(built):
     assert "`short` (6)" in prose and "| c4 |" in prose
 
 
-def test_demos_per_label_must_be_a_positive_integer_and_needs_the_default_simulator(tmp_path):
-    for bad in (0, -3, 2.5, True):
-        with pytest.raises(DatasetError, match="positive integer"):
+def test_demos_per_label_must_be_a_bounded_integer_and_needs_the_default_simulator(tmp_path):
+    for bad in (0, -3, 2.5, True, 501, 10**9):
+        with pytest.raises(DatasetError, match="must be an integer from 1 to 500"):
             build_dataset(tmp_path / "d", demos_per_label=bad, progress=False)
     with pytest.raises(DatasetError, match="default simulator"):
         build_dataset(tmp_path / "d", demos_per_label=2, simulate_fn=lambda task, seed, on_progress=None: {}, progress=False)

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import http.server as http_server
 import importlib
 import importlib.util
+import json
+import threading
 
 import huggingface_hub
 import pytest
@@ -102,3 +105,51 @@ def test_cli_push(folder, calls, monkeypatch, capsys):
     assert len(captured.err.strip().splitlines()) == 1 and captured.out == ""
     assert main(["data", "push", str(folder)]) == 2  # --repo-id is required: a usage error
     assert "--repo-id" in capsys.readouterr().err
+
+
+class _EchoingHub(http_server.BaseHTTPRequestHandler):
+    """A Hub that refuses every request and echoes the request's Authorization header in its answer."""
+
+    def _refuse(self):
+        body = json.dumps({"error": f"bad credentials: {self.headers.get('Authorization')}"}).encode()
+        self.send_response(401)
+        self.send_header("Content-Type", "application/json")
+        self.send_header("X-Error-Message", f"bad credentials {self.headers.get('Authorization')}")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    do_GET = do_POST = do_PUT = do_HEAD = _refuse
+
+    def log_message(self, *args):
+        pass
+
+
+@pytest.fixture
+def echoing_hub(monkeypatch):
+    server = http_server.ThreadingHTTPServer(("127.0.0.1", 0), _EchoingHub)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    endpoint = f"http://127.0.0.1:{server.server_address[1]}"
+    monkeypatch.setattr(huggingface_hub.constants, "ENDPOINT", endpoint)
+    monkeypatch.setenv("HF_ENDPOINT", endpoint)
+    monkeypatch.setattr(huggingface_hub.constants, "HF_HUB_OFFLINE", False)  # the tests run offline; this server is local
+    monkeypatch.delenv("HF_HUB_OFFLINE", raising=False)
+    yield endpoint
+    server.shutdown()
+
+
+@pytest.mark.parametrize("how", ["HF_TOKEN", "--token"])
+def test_data_push_never_prints_the_token_a_server_echoes(folder, echoing_hub, monkeypatch, capsys, how):
+    secret = "hf_SECRETsecret1234567890"
+    if how == "HF_TOKEN":
+        monkeypatch.setenv("HF_TOKEN", secret)
+        extra = []
+    else:
+        monkeypatch.delenv("HF_TOKEN", raising=False)
+        extra = ["--token", secret]
+    code = main(["data", "push", str(folder), "--repo-id", "me/x", *extra])
+    captured = capsys.readouterr()
+    assert code == 2
+    assert "weaklfd: error:" in captured.err and "***" in captured.err  # the echo arrived, blanked
+    assert secret not in captured.err + captured.out

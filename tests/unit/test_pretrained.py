@@ -105,10 +105,11 @@ def test_float16_export_is_small_and_checked_against_the_checkpoint(smoke_ckpt, 
     assert np.abs(a.positions - b.positions).max() < 0.05
 
 
-def test_a_failed_float16_check_leaves_nothing(smoke_ckpt, small_data, tmp_path):
+def test_a_failed_float16_check_leaves_nothing(smoke_ckpt, small_data, tmp_path, monkeypatch):
     out = tmp_path / "models" / "dabbing"
+    monkeypatch.setattr("weaklfd.pretrained.label_agreement", lambda *a, **k: {"agreement": 0.9, "classes_compared": 10})
     with pytest.raises(PretrainedError, match="float16 export generates other heuristic labels"):
-        export_checkpoint(smoke_ckpt, out, dtype="float16", data=small_data, check_num=1, min_agreement=1.01)
+        export_checkpoint(smoke_ckpt, out, dtype="float16", data=small_data, check_num=1, min_agreement=0.99)
     assert not out.exists() and list(out.parent.iterdir()) == []
     with pytest.raises(PretrainedError, match="give --data"):
         export_checkpoint(smoke_ckpt, out, dtype="float16")

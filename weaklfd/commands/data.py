@@ -20,6 +20,7 @@ from rich.table import Table
 
 from weaklfd.atomic import atomic_files
 from weaklfd.errors import DatasetError
+from weaklfd.limits import MAX_DEMOS_PER_LABEL
 from weaklfd.schema import COOCCURRENCES, TASKS, VARIABILITIES
 
 DEFAULT_OUT = "weak-label-lfd"
@@ -36,15 +37,19 @@ def seed_type(text: str) -> int:
     return value
 
 
-def positive_int(text: str) -> int:
-    """argparse type of a count: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
+def bounded_int(low: int, high: int):
+    """argparse type of a count: an integer from ``low`` to ``high`` (the limit named in the error)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be an integer from {low} to {high}, got {value}")
+        return value
+
+    return parse
 
 
 def _summary(path: Path, seconds: float, verb: str) -> None:
@@ -103,6 +108,9 @@ def show(args: argparse.Namespace) -> int:
     from datamodules.validate import validate_dataset_dir
     from weaklfd.plots import plot_demonstration
 
+    for flag, path in (("--out", args.out), ("--scene-out", args.scene_out)):
+        if path is not None and path.suffix.lower() != ".png":
+            raise DatasetError(f"{flag} {path}: the picture is written as PNG; name it *.png")
     validate_dataset_dir(args.dir, args.task)
     datasets.disable_progress_bars()
     splits = load_local(args.dir, args.task)
@@ -167,8 +175,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing folder once the new one is complete")
     p.add_argument("--variability", choices=VARIABILITIES, default=VARIABILITIES[0],
                    help="simulated demonstrators: realistic (human-like, default) or clean (tidy, for tests)")
-    p.add_argument("--demos-per-label", type=positive_int, default=None, metavar="N",
-                   help="train demonstrations per label, each in its own scene (default: the paper's, 10 dabbing, "
+    p.add_argument("--demos-per-label", type=bounded_int(1, MAX_DEMOS_PER_LABEL), default=None, metavar="N",
+                   help=f"train demonstrations per label, 1 .. {MAX_DEMOS_PER_LABEL}, each in its own scene (default: the paper's, 10 dabbing, "
                         "20 pouring); the test split is the same for every N")
     p.add_argument("--cooccurrence", choices=COOCCURRENCES, default=COOCCURRENCES[0],
                    help="how a train demonstration's unlabelled groups are drawn: random (default, as demonstrators "

@@ -18,7 +18,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 
-def count(text: str, flag: str, minimum: int = 1) -> int:
+def count(text: str, flag: str, minimum: int = 1, maximum: int | None = None) -> int:
     """An integer option read from its text; one clear error line (WeakLFDError) otherwise.
 
     Checked here rather than by an argparse ``type`` so the error is one line, not usage + error.
@@ -26,11 +26,13 @@ def count(text: str, flag: str, minimum: int = 1) -> int:
     from weaklfd.errors import WeakLFDError
 
     what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
+    if maximum is not None:
+        what = f"an integer from {minimum} to {maximum}"
     try:
         value = int(str(text).strip())
     except ValueError:
         raise WeakLFDError(f"{flag} must be {what}, got {text!r}") from None
-    if value < minimum:
+    if value < minimum or (maximum is not None and value > maximum):
         raise WeakLFDError(f"{flag} must be {what}, got {value}")
     return value
 
@@ -40,8 +42,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt) or an export folder (weaklfd export, e.g. models/dabbing)")
     p.add_argument("--data", default="weak-label-lfd", help="dataset folder with the test scenes")
     p.add_argument("--out", default=None, help="folder for metrics.json (and figures/ with --figures)")
-    p.add_argument("--num", default="100", help="trajectories per scene and label (paper: 1000)")
-    p.add_argument("--seed", default="0", help="seed of the latent draws")
+    p.add_argument("--num", default="100", help="trajectories per scene and label, 1 .. 10000 (default 100; paper: 1000)")
+    p.add_argument("--seed", default="0", help="seed of the latent draws, 0 .. 2**32-1 (default 0)")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the means only; recorded in metrics.json")
     p.add_argument("--emphasis", default="1", help="how far each specified label is pushed along its concept axis away from the group's other labels: 1 (default) the paper's sampling, 1.5 half as far again; recorded in metrics.json")
@@ -106,7 +108,9 @@ def print_tables(result: dict, console: Console) -> None:
 def run(args: argparse.Namespace) -> int:
     from weaklfd.evaluation import evaluate_model
 
-    num, seed = count(args.num, "--num"), count(args.seed, "--seed", minimum=0)
+    from weaklfd.limits import MAX_EVALUATE
+
+    num, seed = count(args.num, "--num", maximum=MAX_EVALUATE), count(args.seed, "--seed", minimum=0, maximum=2**32 - 1)
     console = Console(stderr=False)
     progress = Progress(
         TextColumn("evaluate"), BarColumn(), MofNCompleteColumn(), TextColumn("trajectories"),

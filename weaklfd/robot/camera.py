@@ -107,6 +107,19 @@ class Kinect2Camera:
             pose = torch.tensor(camera["pose_in_base_link"], dtype=torch.float64)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"camera metadata needs width, height, fx, fy, cx, cy and pose_in_base_link ({err})") from None
+        fx, fy, cx, cy = intrinsics
+        if not (math.isfinite(fx) and fx > 0 and math.isfinite(fy) and fy > 0):
+            raise ValueError(f"camera metadata: fx and fy must be positive focal lengths in pixels, got {fx:g} and {fy:g}")
+        if not (math.isfinite(cx) and math.isfinite(cy)):
+            raise ValueError(f"camera metadata: cx and cy must be finite, got {cx:g} and {cy:g}")
+        if not (0 < width <= 8192 and 0 < height <= 8192):
+            raise ValueError(f"camera metadata: width and height must be 1 .. 8192 pixels, got {width}x{height}")
+        if pose.shape != (4, 4) or not bool(torch.isfinite(pose).all()):
+            raise ValueError(f"camera metadata: pose_in_base_link must be a finite 4x4 matrix, got shape {tuple(pose.shape)}"
+                             + ("" if pose.shape != (4, 4) else " with NaN or inf"))
+        rotation = pose[:3, :3]
+        if not torch.allclose(rotation @ rotation.T, torch.eye(3, dtype=pose.dtype), atol=1e-4) or torch.det(rotation) < 0:
+            raise ValueError("camera metadata: pose_in_base_link's rotation is not a rotation (orthonormal, det +1)")
         return cls(
             float(camera.get("head_pan_rad", float("nan"))), float(camera.get("head_tilt_rad", float("nan"))),
             float(camera.get("torso_lift_m", float("nan"))), width, height, intrinsics, pose,

@@ -19,6 +19,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from weaklfd.limits import MAX_JSON_BYTES, check_file
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import JOINT_NAMES, METADATA_FILE
@@ -92,7 +93,16 @@ def check_metadata(meta: Any, where: str = "metadata") -> dict[str, Any]:
     if names != list(JOINT_NAMES):
         raise ValueError(f"{where}: joints must be the 7 right-arm joints in order {', '.join(JOINT_NAMES)}")
 
-    Kinect2Camera.from_metadata(meta["camera"])
+    for key in ("sampling_rate_hz", "torso_lift_m", "table_z_m", *(("rim_z_m",) if "rim_z_m" in meta else ())):
+        value = meta[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ValueError(f"{where}: {key} must be a finite number, got {value!r}")
+    if meta["sampling_rate_hz"] <= 0:
+        raise ValueError(f"{where}: sampling_rate_hz must be positive, got {meta['sampling_rate_hz']!r}")
+    try:
+        Kinect2Camera.from_metadata(meta["camera"])
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
     return meta
 
 
@@ -115,6 +125,7 @@ def load_metadata(path: str | Path, task: str | None = None) -> dict[str, Any]:
         path = path / task / METADATA_FILE if task is not None and (path / task).is_dir() else path / METADATA_FILE
     if not path.is_file():
         raise FileNotFoundError(f"no {METADATA_FILE} at {path.parent}")
+    check_file(path, MAX_JSON_BYTES, METADATA_FILE)
     try:
         meta = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:

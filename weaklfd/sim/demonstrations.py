@@ -14,6 +14,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
+from weaklfd.limits import MAX_DEMOS_PER_LABEL
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import ARM_JOINTS, Counterbalance, PR2Arm
 from weaklfd.robot.metadata import robot_metadata
@@ -292,9 +293,9 @@ def _designs(schema: TaskSchema, seed: int, train_labels: list[str], cooccurrenc
 
 
 def check_demos_per_label(n) -> None:
-    """ValueError unless ``n`` is a positive int (not a bool, not a float)."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"demos per label must be a positive integer, got {n!r}")
+    """ValueError unless ``n`` is an int from 1 to :data:`weaklfd.limits.MAX_DEMOS_PER_LABEL` (not a bool, not a float)."""
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_DEMOS_PER_LABEL:
+        raise ValueError(f"demos per label must be an integer from 1 to {MAX_DEMOS_PER_LABEL}, got {n!r}")
 
 
 def paper_plan(schema: TaskSchema, seed: int, camera: Kinect2Camera, arm: PR2Arm) -> tuple[list, list, dict]:

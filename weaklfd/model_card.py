@@ -18,8 +18,10 @@ disentanglement score, so the Hub shows them as evaluation results.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +33,9 @@ from weaklfd.conditioning import PAPER_DRAWS
 from weaklfd.errors import WeakLFDError
 from weaklfd.losses import TERMS
 from weaklfd.model.upgrade import is_flat, upgrade_hparams
-from weaklfd.pretrained import CONFIG_FILE, OPENREVIEW_URL, PAPER_URL, RECIPE_FILE, WeakLabelModel, _version
+from weaklfd.pretrained import CONFIG_FILE, OPENREVIEW_URL, PAPER_URL, RECIPE_FILE, WEIGHTS_FILE, WeakLabelModel, _version
+from weaklfd.robot.metadata import load_metadata
+from weaklfd.schema import METADATA_FILE
 from weaklfd.spec import vocabulary
 
 TEMPLATE = Path(__file__).with_name("templates") / "model_card.md"
@@ -259,7 +263,85 @@ def _variant_text(config: dict, model: WeakLabelModel, losses: list[dict] | None
     return text
 
 
-def _data_text(config: dict, dataset_id: str) -> str:
+# ----------------------------------------------------------------------------------- the data's effort model
+def _sha256_text(path: Path) -> str | None:
+    try:
+        return hashlib.sha256(path.read_text(encoding="utf-8").encode()).hexdigest()  # as the export records it
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+def data_effort_model(config: dict, data_dir: str | Path | None = None) -> dict | None:
+    """The ``effort_model`` of the training data's ``robot.json`` (what the simulator put in the efforts:
+    gravity, the counterbalance spring, contact, noise), from ``data_dir`` or else the dataset folder the
+    export records (``config.json``'s ``data.dataset``, relative to the working directory).
+
+    The folder must be the data the model was trained on: its dataset card's sha256 must be the one the
+    export recorded. A ``data_dir`` given explicitly that is not is refused; a recorded folder that is
+    missing or has changed gives None (the card then says it could not read the effort model).
+    """
+    data = config.get("data") or {}
+    explicit = data_dir is not None
+    folder = Path(data_dir) if explicit else (Path(str(data["dataset"])) if data.get("dataset") else None)
+    if folder is None or not folder.is_dir():
+        if explicit:
+            raise CardError(f"--data {folder} is not a dataset folder")
+        return None
+    recorded, found = data.get("card_sha256"), _sha256_text(folder / "README.md")
+    if recorded and found != recorded:
+        if explicit:
+            raise CardError(f"--data {folder} is not the data the model was trained on (dataset card sha256 "
+                            f"{(found or 'missing')[:12]}..., the export records {recorded[:12]}...)")
+        return None
+    try:
+        meta = load_metadata(folder, config["task"])
+    except (FileNotFoundError, ValueError) as err:
+        if explicit:
+            raise CardError(f"--data {folder}: {' '.join(str(err).split())[:160]}") from None
+        return None
+    effort = meta.get("effort_model")
+    return effort if isinstance(effort, dict) else {}
+
+
+def _joint_list(names) -> str:
+    short = [str(n).removeprefix("r_").removesuffix("_joint").replace("_", " ") for n in names]
+    return " and ".join(short) if len(short) <= 2 else ", ".join(short[:-1]) + " and " + short[-1]
+
+
+def effort_model_text(effort: dict | None) -> str:
+    """What the simulated efforts are made of, in words, from the data's ``robot.json`` ``effort_model``
+    (None: not found)."""
+    if effort is None:
+        return (f"The training data's `{METADATA_FILE}`, which records how its efforts were simulated, was not at hand "
+                "when this card was rendered: the dataset card describes them.")
+    if not effort:
+        return f"The training data's `{METADATA_FILE}` does not describe how its efforts were made: see the dataset card."
+    spring = effort.get("counterbalance")
+    noise = _number(effort.get("effort_noise_std_nm"))
+    noise_text = f" plus sensor noise (std {noise:g} N m)" if noise is not None else ""
+    if isinstance(spring, dict) and spring.get("joints"):
+        share = _number(spring.get("cancelled_fraction_of_link_gravity"))
+        cancels = f"{share:.0%} of the links' gravity torque" if share is not None else "part of the links' gravity torque"
+        gravity = (f"the gravity torques of the link masses (and of a carried payload) less the shoulder's counterbalance spring, "
+                   f"which cancels {cancels} on the {_joint_list(spring['joints'])} joints")
+    else:
+        gravity = "the gravity torques of the link masses (and of a carried payload), with no counterbalance spring"
+    return f"As the data's `{METADATA_FILE}` records it, efforts are {gravity}, plus J^T F contact forces{noise_text}."
+
+
+def _spring_limitation(effort: dict | None) -> str:
+    spring = (effort or {}).get("counterbalance")
+    if effort is None or not effort:
+        return "its efforts are modelled as the dataset card describes (gravity and contact torques, not measured ones)"
+    if isinstance(spring, dict) and spring.get("joints"):
+        share = _number(spring.get("cancelled_fraction_of_link_gravity"))
+        return (f"the simulator models the shoulder counterbalance spring as cancelling a fixed "
+                f"{f'{share:.0%}' if share is not None else 'share'} of the links' gravity torque on the "
+                f"{_joint_list(spring['joints'])} joints (a real spring's torque depends on its calibration and the pose)")
+    return "the simulator does not model the shoulder counterbalance spring"
+
+
+def _data_text(config: dict, dataset_id: str, effort: dict | None = None) -> str:
     data = config.get("data") or {}
     link = f"[{dataset_id}](https://huggingface.co/datasets/{dataset_id})" if "/" in dataset_id else f"`{dataset_id}`"
     simulated = data.get("simulated")
@@ -267,8 +349,7 @@ def _data_text(config: dict, dataset_id: str) -> str:
         f"The `{config['task']}` config of the dataset {link} (its card documents the schema, units, "
         f"normalisation and how each demonstration was simulated). "
         + ("The data is **simulated**: the scene is rendered with OpenCV from the head Kinect2 camera model, "
-           "tool paths are solved by inverse kinematics of the real PR2 right arm, efforts are gravity "
-           "torques of the link masses plus J^T F contact forces plus sensor noise (no counterbalance spring)."
+           "tool paths are solved by inverse kinematics of the real PR2 right arm. " + effort_model_text(effort)
            if simulated is not False else "The dataset card does not say it is simulated: check its provenance."),
         "",
         _table(["", ""], [
@@ -288,6 +369,7 @@ def _recipe_text(model_dir: Path, config: dict) -> str:
         ["optimiser steps", str(source.get("global_step"))],
         ["checkpoint sha256", f"`{source.get('checkpoint_sha256') or 'unknown'}`"],
         ["exported weights", f"{config.get('dtype', 'float32')} safetensors, no optimiser state"],
+        ["exported weights sha256", f"`{weights_sha256(model_dir) or 'unknown'}`"],
     ])
     recipe = model_dir / RECIPE_FILE
     if not recipe.is_file():
@@ -298,11 +380,10 @@ def _recipe_text(model_dir: Path, config: dict) -> str:
     )
 
 
-def _limitations(metrics: dict, config: dict) -> list[str]:
+def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> list[str]:
     items = [
-        "**Simulated data only.** The model has never seen a real PR2; the simulator does not model the "
-        "shoulder counterbalance spring and reduces contact to a force profile, so the efforts of a "
-        "real robot differ. Do not run its trajectories on hardware unchecked.",
+        f"**Simulated data only.** The model has never seen a real PR2; {_spring_limitation(effort)} and contact "
+        "is reduced to a force profile, so the efforts of a real robot differ. Do not run its trajectories on hardware unchecked.",
         "**Heuristic metrics.** Accuracies are the paper's hand-designed heuristics (appendix B) applied "
         "to generated trajectories" + (" (pouring has none in the paper: ours are defined the same way)" if config["task"] == "pouring" else "")
         + "; they judge the joint efforts and the projected dab or pour point, not task success, and a "
@@ -338,20 +419,62 @@ def _example_spec(config: dict) -> str:
     return "press softly and slowly behind the cube" if config["task"] == "dabbing" else "pour partially into the blue cup from behind"
 
 
+# ----------------------------------------------------------------------------------- identity
+LOAD_ID = re.compile(r"[A-Za-z0-9_.~-]+(/[A-Za-z0-9_.~-]+)*/?")  # a Hub repo id or a plain relative/absolute path
+CARD_KEY = "weaklfd"  # the card metadata's block naming the model it describes
+
+
+def check_load_id(load_id: str) -> str:
+    """``load_id`` if it is a Hub repo id or a plain path (letters, digits, ``_ . ~ -`` and ``/``); it is
+    pasted into the card's Python example and shell command, so anything else (quotes, spaces,
+    backslashes, newlines) is refused."""
+    text = str(load_id)
+    if not (LOAD_ID.fullmatch(text) or (text.startswith("/") and LOAD_ID.fullmatch(text[1:]))) or ".." in text.split("/"):
+        raise CardError(f"--load-id {text!r} is neither a Hub repo id (user/name) nor a plain path (letters, digits, _ . ~ - and /)")
+    return text
+
+
+def weights_sha256(model_dir: str | Path) -> str | None:
+    """sha256 of the export's ``model.safetensors`` (the bytes users download), None without one."""
+    path = Path(model_dir) / WEIGHTS_FILE
+    if not path.is_file():
+        return None
+    digest = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def card_identity(model_dir: str | Path) -> dict:
+    """What a card records of the model it describes (its metadata's ``weaklfd`` block): the sha256 of
+    the exported weights and of ``config.json``; :func:`weaklfd.publish.check_model_folder` compares them."""
+    model_dir = Path(model_dir)
+    config = model_dir / CONFIG_FILE
+    return {"weights_sha256": weights_sha256(model_dir),
+            "config_sha256": hashlib.sha256(config.read_bytes()).hexdigest() if config.is_file() else None}
+
+
 # ----------------------------------------------------------------------------------- card
-def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-label-lfd", load_id: str | None = None) -> ModelCard:
+def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-label-lfd", load_id: str | None = None,
+                data_dir: str | Path | None = None) -> ModelCard:
     """The card of an export folder with the numbers of an evaluation.
 
     Args:
         model_dir: an export folder (``weaklfd export``).
         metrics: a parsed metrics.json (:func:`load_metrics`).
         dataset_id: the dataset's Hub id (``user/weak-label-lfd``) or folder name, for the metadata.
-        load_id: what the card tells users to pass to ``from_pretrained`` (default: the folder).
+        load_id: what the card tells users to pass to ``from_pretrained`` (default: the folder); a Hub
+            repo id or a plain path (:func:`check_load_id`).
+        data_dir: the training data's folder, whose ``robot.json`` describes the simulated efforts
+            (:func:`data_effort_model`); None: the folder the export records, if it is here unchanged.
     """
     model_dir = Path(model_dir)
+    load_id = check_load_id(load_id if load_id is not None else str(model_dir))
     model = WeakLabelModel.from_pretrained(model_dir)
     config = json.loads((model_dir / CONFIG_FILE).read_text(encoding="utf-8"))
     check_metrics(metrics, config)
+    effort = data_effort_model(config, data_dir)
     losses = recipe_losses(model_dir)
     task, variant = config["task"], config["variant"]
     name = f"weaklfd-{task}-{variant}"
@@ -365,11 +488,12 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
         datasets=[dataset_id],
         metrics=sorted({r.metric_type for r in eval_results(metrics, dataset_id, dataset_name)}),
         eval_results=eval_results(metrics, dataset_id, dataset_name) or None,
+        **{CARD_KEY: card_identity(model_dir)},
     )
     values = dict(
         model_name=name, task=task, variant=variant, paper_url=PAPER_URL, openreview_url=OPENREVIEW_URL,
         architecture=_architecture(model, losses), variant_text=_variant_text(config, model, losses), axes_table=_axes_table(model),
-        data_text=_data_text(config, dataset_id), recipe_text=_recipe_text(model_dir, config),
+        data_text=_data_text(config, dataset_id, effort), recipe_text=_recipe_text(model_dir, config),
         evaluation_intro=(
             f"Generated trajectories judged by the heuristics on the held-out test scenes of the simulated "
             f"dataset: {metrics.get('num', 'n/a')} samples per scene and label, {metrics.get('scenes', 'n/a')} scenes, "
@@ -379,16 +503,18 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
         disentanglement_table=_disentanglement_table(metrics),
         other_numbers=f"Reconstruction MSE of the test demonstrations (normalised trajectories, as `weaklfd evaluate` "
         f"reports it): {_fmt(metrics.get('reconstruction_mse'))}.",
-        load_id=load_id or str(model_dir), example_spec=_example_spec(config), vocabulary=vocabulary(model.schema),
-        limitations=_limitations(metrics, config), weaklfd_version=_version(),
+        load_id=load_id, load_id_literal=json.dumps(load_id), example_spec=_example_spec(config), vocabulary=vocabulary(model.schema),
+        limitations=_limitations(metrics, config, effort), weaklfd_version=_version(),
     )
     return ModelCard.from_template(data, template_str=TEMPLATE.read_text(encoding="utf-8"), **values)
 
 
-def write_card(model_dir: str | Path, metrics_path: str | Path, out: str | Path, dataset_id: str = "weak-label-lfd", load_id: str | None = None) -> Path:
-    """Render the card and write it to ``out`` atomically (``weaklfd card``); it is re-read with
-    ``ModelCard.load`` before it replaces anything."""
-    card = render_card(model_dir, load_metrics(metrics_path), dataset_id, load_id)
+def write_card(model_dir: str | Path, metrics_path: str | Path | None, out: str | Path, dataset_id: str = "weak-label-lfd",
+               load_id: str | None = None, data_dir: str | Path | None = None) -> Path:
+    """Render the card and write it to ``out`` atomically (``weaklfd card``, ``weaklfd export``); it is re-read
+    with ``ModelCard.load`` before it replaces anything. ``metrics_path`` None: a card with nothing measured."""
+    metrics = load_metrics(metrics_path) if metrics_path is not None else {"task": json.loads((Path(model_dir) / CONFIG_FILE).read_text(encoding="utf-8")).get("task")}
+    card = render_card(model_dir, metrics, dataset_id, load_id, data_dir)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:

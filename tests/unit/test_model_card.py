@@ -195,3 +195,98 @@ def test_the_card_names_every_loss_term_the_recipe_turns_on():
     assert "1000.0 x dab transported to another scene + 10.0 x press transported to another scene" in text
     assert "standardised over the batch" in text
     assert "the recipe's" in _loss_text(None, ModelConfig())  # an export without its recipe says so
+
+
+# ------------------------------------------------------------------------------ the data's effort model
+def _data_copy(dataset_dir, tmp_path, spring: bool):
+    """The dataset's card and robot.json (all the card reads of it), with or without the counterbalance."""
+    import shutil
+
+    out = tmp_path / ("with-spring" if spring else "without-spring")
+    (out / "dabbing").mkdir(parents=True)
+    shutil.copyfile(dataset_dir / "README.md", out / "README.md")  # the export records this card's sha256
+    meta = json.loads((dataset_dir / "dabbing" / "robot.json").read_text())
+    if not spring:
+        del meta["effort_model"]["counterbalance"]
+        meta["effort_model"]["recorded_effort"] = "gravity(q, payload) + J_v(q)^T F_contact + N(0, effort_std^2)"
+    (out / "dabbing" / "robot.json").write_text(json.dumps(meta))
+    return out
+
+
+def test_the_counterbalance_sentence_comes_from_the_data(export32, dataset_dir, tmp_path):
+    metrics = _write(tmp_path, fixture_metrics(export32))
+    with_spring = ModelCard.load(write_card(export32, metrics, tmp_path / "a.md", data_dir=_data_copy(dataset_dir, tmp_path, True))).text
+    assert "less the shoulder's counterbalance spring, which cancels 90% of the links' gravity torque on the shoulder lift and upper arm roll joints" in with_spring
+    assert "models the shoulder counterbalance spring as cancelling a fixed 90%" in with_spring
+    assert "no counterbalance spring" not in with_spring and "does not model the shoulder counterbalance" not in with_spring
+    without = ModelCard.load(write_card(export32, metrics, tmp_path / "b.md", data_dir=_data_copy(dataset_dir, tmp_path, False))).text
+    assert "with no counterbalance spring" in without and "the simulator does not model the shoulder counterbalance spring" in without
+    assert "cancels" not in without
+    recorded = ModelCard.load(write_card(export32, metrics, tmp_path / "c.md")).text  # the folder config.json records
+    assert "cancels 90% of the links' gravity torque" in recorded
+
+
+def test_data_of_another_build_is_refused_and_missing_data_is_said(export32, dataset_dir, tmp_path):
+    metrics = _write(tmp_path, fixture_metrics(export32))
+    other = _data_copy(dataset_dir, tmp_path, True)
+    (other / "README.md").write_text("another dataset card\n")
+    with pytest.raises(CardError, match="is not the data the model was trained on"):
+        write_card(export32, metrics, tmp_path / "x.md", data_dir=other)
+    assert not (tmp_path / "x.md").exists()
+    moved = tmp_path / "moved"
+    import shutil
+
+    shutil.copytree(export32, moved)
+    config = json.loads((moved / "config.json").read_text())
+    config["data"]["dataset"] = str(tmp_path / "gone")
+    (moved / "config.json").write_text(json.dumps(config))
+    text = ModelCard.load(write_card(moved, metrics, tmp_path / "y.md")).text
+    assert "was not at hand when this card was rendered" in text and "counterbalance" not in text
+
+
+# ------------------------------------------------------------------------------ --load-id
+@pytest.mark.parametrize("load_id", ['x"); import os; os.system("id"); ("', "a b", "me/x\nimport os", "../../etc", "me/x`id`", "c:\\models"])
+def test_a_load_id_that_is_not_a_repo_id_or_plain_path_is_refused(export32, tmp_path, capsys, load_id):
+    metrics = _write(tmp_path, fixture_metrics(export32))
+    out = tmp_path / "card.md"
+    assert main(["card", "--model", str(export32), "--metrics", str(metrics), "--out", str(out), "--load-id", load_id]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("weaklfd: error: --load-id ") and "neither a Hub repo id" in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("load_id", ["me/weaklfd-dabbing", "models/dabbing", "/abs/exports/pouring-vae_weak", "exports/v1.2_x"])
+def test_a_load_id_lands_in_the_example_as_a_python_string(export32, tmp_path, load_id):
+    import ast
+
+    card = ModelCard.load(write_card(export32, _write(tmp_path, fixture_metrics(export32)), tmp_path / "c.md", load_id=load_id))
+    line = next(l for l in card.text.splitlines() if "from_pretrained(" in l)
+    call = ast.parse(line.strip()).body[0].value  # m = WeakLabelModel.from_pretrained(...)
+    assert [ast.literal_eval(a) for a in call.args] == [load_id]
+    assert f"weaklfd demo --model {load_id}`" in card.text
+
+
+# ------------------------------------------------------------------------------ export writes the card
+def test_export_writes_the_card_of_the_model_it_exports(smoke_ckpt, dataset_dir, tmp_path, capsys):
+    from weaklfd.model_card import card_identity
+
+    first = tmp_path / "first"
+    assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(first), "--check-num", "1"]) == 0
+    card = ModelCard.load(first / "README.md")
+    assert card.data.to_dict()["weaklfd"] == card_identity(first) and card.data.eval_results is None
+    assert "Not measured" in card.text and "nothing measured" in capsys.readouterr().out
+    metrics = json.loads((FIXTURES / "metrics_dabbing.json").read_text())
+    metrics["model"]["checkpoint_sha256"] = json.loads((first / "config.json").read_text())["source"]["checkpoint_sha256"]
+    out = tmp_path / "measured"
+    assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(out), "--data", str(dataset_dir), "--check-num", "1",
+                 "--metrics", str(_write(tmp_path, metrics)), "--load-id", "me/weaklfd-dabbing"]) == 0
+    card = ModelCard.load(out / "README.md")
+    assert len(card.data.eval_results) == 29 and 'from_pretrained("me/weaklfd-dabbing")' in card.text
+    assert "cancels 90% of the links' gravity torque" in card.text
+    assert card.data.to_dict()["weaklfd"]["weights_sha256"] == card_identity(out)["weights_sha256"]
+    capsys.readouterr()
+    metrics["task"] = "pouring"  # metrics of another model: refused, and nothing is left exported
+    gone = tmp_path / "refused"
+    assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(gone), "--check-num", "1", "--metrics", str(_write(tmp_path, metrics, "p.json"))]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "metrics.json is for pouring" in err[0] and "nothing exported" in err[0] and not gone.exists()

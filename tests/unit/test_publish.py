@@ -126,3 +126,43 @@ def test_an_incomplete_folder_is_not_published(folder, token, calls, tmp_path, c
     assert "does not parse" in capsys.readouterr().err
     assert calls == []
     assert main(["publish", "--model", str(folder)]) == 2  # --repo-id is required
+
+
+def test_a_symbolic_link_in_the_folder_is_refused(folder, token, calls, tmp_path, capsys):
+    outside = tmp_path / "secret.txt"
+    outside.write_text("not part of the model")
+    linked = tmp_path / "linked"
+    shutil.copytree(folder, linked)
+    (linked / "examples" / "notes.txt").symlink_to(outside)
+    assert main(["publish", "--model", str(linked), "--repo-id", "me/x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("weaklfd: error: ") and "is a symbolic link" in err[0]
+    (linked / "examples" / "notes.txt").unlink()
+    (linked / "more").symlink_to(tmp_path, target_is_directory=True)  # a linked folder, too
+    assert main(["publish", "--model", str(linked), "--repo-id", "me/x"]) == 2
+    assert "is a symbolic link" in capsys.readouterr().err
+    assert calls == []
+
+
+def test_a_card_of_another_model_is_refused(folder, token, calls, tmp_path, capsys):
+    import re
+
+    other = tmp_path / "other"
+    shutil.copytree(folder, other)
+    text = (other / "README.md").read_text()
+    sha = re.search(r"weights_sha256: ([0-9a-f]{64})", text).group(1)
+    (other / "README.md").write_text(text.replace(sha, "f" * 64))  # the card of other weights
+    assert main(["publish", "--model", str(other), "--repo-id", "me/x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is of another model: it names model.safetensors sha256 ffffffffffff..." in err[0]
+    config = json.loads((other / "config.json").read_text())  # the right weights, another config
+    (other / "README.md").write_text(text)
+    config["variant"] = "aae_weak"
+    (other / "config.json").write_text(json.dumps(config))
+    assert main(["publish", "--model", str(other), "--repo-id", "me/x"]) == 2
+    assert "it names config.json sha256" in capsys.readouterr().err
+    shutil.copyfile(folder / "config.json", other / "config.json")
+    (other / "README.md").write_text(re.sub(r"weaklfd:\n(  .*\n)+", "", text))  # a card that names no model
+    assert main(["publish", "--model", str(other), "--repo-id", "me/x"]) == 2
+    assert "does not name the model's weights" in capsys.readouterr().err
+    assert calls == []

@@ -1,7 +1,11 @@
-"""``weaklfd export``: a Lightning checkpoint as safetensors + config.json, without optimiser state.
+"""``weaklfd export``: a Lightning checkpoint as safetensors + config.json + its model card, without optimiser state.
 
-    weaklfd export --ckpt runs/vae_weak/version_0/checkpoints/last.ckpt --out models/dabbing --data weak-label-lfd
+    weaklfd export --ckpt runs/vae_weak/version_0/checkpoints/last.ckpt --out models/dabbing --data weak-label-lfd \
+        --metrics EVAL_DIR/metrics.json
     weaklfd export --ckpt CKPT --out models/dabbing --dtype float16 --data weak-label-lfd   # checked against CKPT
+
+The folder's README.md is the model card (``weaklfd.model_card``), with the numbers of ``--metrics`` when
+given and "Not measured" without; ``weaklfd publish`` uploads it and checks that it names these weights.
 """
 
 from __future__ import annotations
@@ -20,20 +24,39 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--data", type=Path, default=None, help="dataset folder: its test scenes go to examples/ and into the float16 check")
     p.add_argument("--check-num", type=int, default=20, help="float16 check: trajectories per test scene and label (default 20)")
     p.add_argument("--min-agreement", type=float, default=0.99, help="float16 check: least share of equal heuristic labels (default 0.99)")
+    p.add_argument("--metrics", type=Path, default=None, help="metrics.json of `weaklfd evaluate --out DIR` for the card (default: nothing measured)")
+    p.add_argument("--dataset-id", default="weak-label-lfd", help="the dataset's Hub id (user/weak-label-lfd) for the card's metadata")
+    p.add_argument("--load-id", default=None, help="what the card tells users to load: a Hub repo id or a plain path (default: the --out folder)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing export folder")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import shutil
+
     from weaklfd.errors import WeakLFDError
+    from weaklfd.model_card import check_load_id, load_metrics, write_card
     from weaklfd.pretrained import export_checkpoint
+    from weaklfd.publish import CARD_FILE
 
     if args.check_num < 1:
         raise WeakLFDError(f"--check-num must be at least 1, got {args.check_num}")
+    if args.metrics is not None:
+        load_metrics(args.metrics)  # a broken metrics.json is refused before anything is exported
+    check_load_id(args.load_id if args.load_id is not None else str(args.out))
     result = export_checkpoint(args.ckpt, args.out, args.dtype, args.data, args.check_num, args.min_agreement, args.overwrite)
+    try:  # the card of what was just exported (atomic: README.md appears whole); without it there is no export
+        card = write_card(result["path"], args.metrics, result["path"] / CARD_FILE, args.dataset_id, args.load_id, args.data)
+    except WeakLFDError as err:
+        shutil.rmtree(result["path"], ignore_errors=True)
+        raise type(err)(f"{err} (nothing exported to {args.out})") from None
+    except BaseException:
+        shutil.rmtree(result["path"], ignore_errors=True)
+        raise
     console = Console()
     console.print(f"exported {args.ckpt} to {result['path']}: model.safetensors {result['bytes'] / 1e6:.2f} MB ({result['dtype']}), "
                   f"folder {result['total_bytes'] / 1e6:.2f} MB")
+    console.print(f"wrote the model card {card}" + ("" if args.metrics is not None else " (nothing measured: give --metrics to fill its tables)"))
     check = result.get("check")
     if check:
         console.print(f"float16 check: the same heuristic label as the checkpoint in {check['agreement']:.4f} of "

@@ -30,7 +30,6 @@ import json
 import os
 import re
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +51,7 @@ from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
 from weaklfd.errors import ConfigError, WeakLFDError
 from weaklfd.hub import _one_line, _transport_errors
 from weaklfd.images import to_image_tensor
-from weaklfd.limits import MAX_GENERATE, MAX_JSON_BYTES, MAX_MODEL_BYTES, check_count, check_file, check_fraction, check_rate_hz, read_json_file
+from weaklfd.limits import MAX_GENERATE, MAX_MODEL_BYTES, check_count, check_file, check_fraction, check_rate_hz, read_json_file
 from weaklfd.model import ModelConfig, WeakLabelNet
 from weaklfd.model.upgrade import DATA, MODULE_ARGUMENTS, is_flat, network_state, upgrade_hparams
 from weaklfd.provenance import FAMILIES, package_version, sha256_file, variant_name
@@ -343,7 +342,9 @@ class WeakLabelModel(
         elif not (Path(name) / CONFIG_FILE).is_file():
             raise PretrainedError(f"{name} has no {CONFIG_FILE}: not a weaklfd export folder (make one with `weaklfd export`)")
         else:
-            read_json_file(Path(name) / CONFIG_FILE, CONFIG_FILE)  # bounded, strict JSON, before the mixin parses it
+            config = read_json_file(Path(name) / CONFIG_FILE, CONFIG_FILE)  # bounded, strict JSON, before the mixin parses it
+            if not isinstance(config, dict) or config.get("format") != FORMAT:
+                raise PretrainedError(f"{name} is not a weaklfd export ({CONFIG_FILE} has no format {FORMAT!r})")
         try:
             return super().from_pretrained(name, **kwargs)
         except (PretrainedError, WeakLFDError):

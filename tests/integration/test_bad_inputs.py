@@ -7,6 +7,7 @@ checkpoint, a raw recording, ...) and runs the CLI in-process, as ``weaklfd ...`
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import shutil
@@ -99,6 +100,59 @@ class Ctx:
         if version is not None:
             args += ["--trainer.logger.init_args.version", str(version)]
         return args + list(extra)
+
+    def export(self) -> Path:
+        """A float32 export of the smoke checkpoint, made by the library (not part of the case)."""
+        from weaklfd.pretrained import export_checkpoint
+
+        out = self.tmp / "export"
+        if not out.exists():
+            export_checkpoint(self.ckpt, out)
+        return out
+
+    def edit_export(self, edit) -> Path:
+        """The export with its config.json rewritten by ``edit(config) -> config`` (json.dumps, NaN allowed)."""
+        path = self.export() / "config.json"
+        path.write_text(json.dumps(edit(json.loads(path.read_text()))))
+        return self.export()
+
+    def edit_robot(self, edit, task: str = "dabbing") -> Path:
+        root = self.data()
+        path = root / task / "robot.json"
+        meta = json.loads(path.read_text())
+        edit(meta)
+        path.write_text(json.dumps(meta))
+        return root
+
+    def edit_card(self, edit) -> Path:
+        root = self.data()
+        path = root / "README.md"
+        path.write_text(edit(path.read_text()))
+        return root
+
+    def bomb(self) -> Path:
+        """A 20000x20000 PNG of a few hundred KB: decoding it takes 1.2 GB."""
+        path = self.tmp / "bomb.png"
+        if not path.exists():
+            from PIL import Image
+
+            Image.new("RGB", (20000, 20000)).save(path)
+        return path
+
+    def user_folder(self, *names: str) -> Path:
+        """A folder of the user's own files."""
+        folder = self.tmp / "mine"
+        folder.mkdir(exist_ok=True)
+        for name in names:
+            (folder / name).write_text("the user's own file")
+        return folder
+
+    def evaluate(self, *extra: str, ckpt: Path | None = None) -> list[str]:
+        return ["evaluate", "--ckpt", str(ckpt or self.ckpt), "--data", str(self.dataset_dir), "--quiet",
+                "--out", str(self.tmp / "eval"), *extra]
+
+    def export_args(self, *extra: str, out: Path | None = None) -> list[str]:
+        return ["export", "--ckpt", str(self.ckpt), "--out", str(out or self.tmp / "exp"), *extra]
 
     def raw(self, edit=None) -> Path:
         """A raw recordings folder with one good demonstration, then ``edit(demo_folder)``."""
@@ -220,7 +274,7 @@ CASES = {
         lambda c: shutil.copy(c.data() / TRAIN, c.data() / "dabbing" / "stray.parquet") and _show(c), "unexpected parquet file"),
     "show-index-out-of-range": (lambda c: _show(c, "--index", "100000"), "out of range"),
     "show-unknown-split": (lambda c: _show(c, "--split", "validation"), "no split 'validation'"),
-    "show-out-folder-missing": (lambda c: _show(c, "--out", str(c.tmp / "no" / "such" / "demo.png")), "demo.png"),
+    "show-out-under-a-file": (lambda c: _show(c, "--out", str(_write(c.tmp / "afile", b"x") / "demo.png")), "afile"),
     # data import
     "import-missing-raw": (lambda c: ["data", "import", str(c.tmp / "raw"), "--task", "dabbing", "--out", str(c.tmp / "o")], "no such folder"),
     "import-jpeg-as-png": (
@@ -302,12 +356,266 @@ CASES = {
 }
 
 
+# ------------------------------------------------------------------ sizes, folders that are not ours, files that lie
+def _flat_stats(stats):
+    stats["joint_positions"]["max"][2] = stats["joint_positions"]["min"][2]
+
+
+def _card_path(new: str):
+    return lambda text: text.replace("path: dabbing/train-*.parquet", f"path: {new}", 1)
+
+
+def _parquet_links_out(ctx: Ctx) -> Path:
+    root = ctx.data()
+    outside = ctx.tmp / "outside"
+    outside.mkdir()
+    os.replace(root / TRAIN, outside / "train.parquet")
+    (root / TRAIN).symlink_to(outside / "train.parquet")
+    return root
+
+
+def _raw_npz(payload) -> callable:
+    def edit(demo: Path) -> None:
+        (demo / "trajectory.csv").unlink()
+        if isinstance(payload, bytes):
+            (demo / "trajectory.npz").write_bytes(payload)
+        else:
+            np.savez(demo / "trajectory.npz", **payload)
+    return edit
+
+
+def _raw_robot(ctx: Ctx, edit) -> Path:
+    raw = ctx.raw()
+    meta = json.loads((ctx.dataset_dir / "dabbing" / "robot.json").read_text())
+    edit(meta)
+    (raw / "robot.json").write_text(json.dumps(meta))
+    return raw
+
+
+def _import(ctx: Ctx, raw: Path, *extra: str) -> list[str]:
+    return ["data", "import", str(raw), "--task", "dabbing", "--out", str(ctx.tmp / "o"), *extra]
+
+
+def _nan_weights(ckpt: dict) -> None:
+    for name, tensor in ckpt["state_dict"].items():
+        if name.endswith("weight") and tensor.is_floating_point():
+            tensor.fill_(float("nan"))
+            return
+
+
+def _int_buffer_as_float(ctx: Ctx) -> Path:
+    """An export whose integer buffer is stored as float32 (the header names a dtype the model does not hold)."""
+    from safetensors.torch import load_file, save_file
+
+    path = ctx.export() / "model.safetensors"
+    state = load_file(str(path))
+    name = next(k for k, v in state.items() if not v.is_floating_point())
+    state[name] = state[name].float()
+    save_file(state, str(path), metadata={"format": "pt", "weaklfd": "weaklfd-export"})
+    return ctx.export()
+
+
+def _no_space(target: str):
+    def case(ctx: Ctx, argv: list[str]) -> list[str]:
+        from unittest import mock
+
+        ctx.stack.enter_context(mock.patch(target, side_effect=OSError(errno.ENOSPC, "No space left on device")))
+        return argv
+    return case
+
+
+def _robot(edit):
+    return lambda meta: edit(meta) or meta
+
+
+def _set(mapping_path: tuple, value):
+    def edit(meta):
+        node = meta
+        for key in mapping_path[:-1]:
+            node = node[key]
+        node[mapping_path[-1]] = value
+    return edit
+
+
+def _pose(i, j, value):
+    def edit(meta):
+        meta["camera"]["pose_in_base_link"][i][j] = value
+    return edit
+
+
+MORE = {
+    # data build: counts and the user's folders
+    "build-demos-per-label-huge": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--demos-per-label", "100000"],
+                                   "must be an integer from 1 to 500"),
+    "build-demos-per-label-1e9": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--demos-per-label", "1e9"], "not an integer"),
+    "build-demos-per-label-zero": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--demos-per-label", "0"],
+                                   "must be an integer from 1 to 500"),
+    "build-overwrite-readme-and-thesis": (
+        lambda c: ["data", "build", "--out", str(c.user_folder("README.md", "thesis.tex")), "--overwrite"], "holds thesis.tex"),
+    "build-overwrite-dataset-with-notes": (
+        lambda c: (c.data() / "dabbing" / "notes.txt").write_text("mine") and ["data", "build", "--out", str(c.data()), "--overwrite"],
+        "holds dabbing/notes.txt"),
+    "build-overwrite-dataset-with-link": (
+        lambda c: (c.data() / "elsewhere").symlink_to(c.tmp) or ["data", "build", "--out", str(c.data()), "--overwrite"],
+        "holds elsewhere"),
+    "build-unknown-variability": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--variability", "wild"], "invalid choice"),
+    "build-unknown-cooccurrence": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--cooccurrence", "even"], "invalid choice"),
+    # data import: the user's folders, sizes, garbled recordings
+    "import-overwrite-user-folder": (lambda c: _import(c, c.raw()) [:-2] + ["--out", str(c.user_folder("README.md", "thesis.tex")), "--overwrite"],
+                                     "holds thesis.tex"),
+    "import-out-exists": (lambda c: _import(c, c.raw())[:-2] + ["--out", str(c.user_folder("thesis.tex"))], "pass --overwrite"),
+    "import-frame-bomb": (lambda c: _import(c, c.raw(lambda d: shutil.copy(c.bomb(), d / "frame.png"))), "decompression bomb"),
+    "import-frame-wrong-size": (
+        lambda c: _import(c, c.raw(lambda d: cv2.imwrite(str(d / "frame.png"), np.zeros((64, 64, 3), np.uint8)))), "expected 128x128"),
+    "import-frame-missing": (lambda c: _import(c, c.raw(lambda d: (d / "frame.png").unlink())), "frame.png: missing"),
+    "import-npz-garbled": (lambda c: _import(c, c.raw(_raw_npz(b"PK\x03\x04 garbled" * 20))), "not a readable .npz"),
+    "import-npz-text": (lambda c: _import(c, c.raw(_raw_npz(b"joint_positions,joint_efforts\n1,2\n"))), "not a readable .npz"),
+    "import-npz-strings": (
+        lambda c: _import(c, c.raw(_raw_npz({"joint_positions": np.full((10, 7), "a"), "joint_efforts": np.zeros((10, 7))}))),
+        "holds <U1 values, expected numbers"),
+    "import-npz-wrong-shape": (
+        lambda c: _import(c, c.raw(_raw_npz({"joint_positions": np.zeros((10, 6)), "joint_efforts": np.zeros((10, 7))}))),
+        "expected (T, 7)"),
+    "import-npz-missing-array": (lambda c: _import(c, c.raw(_raw_npz({"joint_positions": np.zeros((10, 7))}))), "missing array"),
+    "import-npz-lengths-differ": (
+        lambda c: _import(c, c.raw(_raw_npz({"joint_positions": np.zeros((10, 7)), "joint_efforts": np.zeros((9, 7))}))), "differ in length"),
+    "import-csv-and-npz": (
+        lambda c: _import(c, c.raw(lambda d: np.savez(d / "trajectory.npz", joint_positions=np.zeros((3, 7)), joint_efforts=np.zeros((3, 7))))),
+        "both trajectory.csv and trajectory.npz"),
+    "import-csv-header-wrong": (
+        lambda c: _import(c, c.raw(lambda d: (d / "trajectory.csv").write_text("a,b\n1,2\n"))), "header does not match"),
+    "import-csv-text-cell": (
+        lambda c: _import(c, c.raw(lambda d: (d / "trajectory.csv").write_text(
+            (d / "trajectory.csv").read_text().splitlines()[0] + "\n" + ",".join(["x"] * 14) + "\n"))), "trajectory.csv"),
+    "import-raw-empty": (lambda c: (c.tmp / "raw").mkdir() or _import(c, c.tmp / "raw"), "holds no demonstration folders"),
+    "import-robot-fx-zero": (lambda c: _import(c, _raw_robot(c, _set(("camera", "fx"), 0))), "fx and fy must be positive"),
+    "import-robot-pose-nan": (lambda c: _import(c, _raw_robot(c, _pose(0, 3, float("nan")))), "finite 4x4"),
+    "import-robot-not-json": (lambda c: (c.raw() / "robot.json").write_text("{") and _import(c, c.tmp / "raw"), "not a readable JSON"),
+    "import-unknown-task": (lambda c: ["data", "import", str(c.raw()), "--task", "wiping", "--out", str(c.tmp / "o")], "invalid choice"),
+    # data show / agreement / push: metadata that lies, paths out of the dataset
+    "show-scene-out-not-png": (lambda c: _show(c, "--scene-out", str(c.tmp / "x.foo")), "name it *.png"),
+    "show-out-not-png": (lambda c: _show(c, "--out", str(c.tmp / "demo.jpg")), "name it *.png"),
+    "show-stats-zero-range": (lambda c: _show(c, data=c.edit_stats(_flat_stats)), "zero range"),
+    "show-robot-fx-zero": (lambda c: _show(c, data=c.edit_robot(_set(("camera", "fx"), 0))), "fx and fy must be positive"),
+    "show-robot-fy-negative": (lambda c: _show(c, data=c.edit_robot(_set(("camera", "fy"), -150.0))), "fx and fy must be positive"),
+    "show-robot-cx-nan": (lambda c: _show(c, data=c.edit_robot(_set(("camera", "cx"), float("nan")))), "cx and cy must be finite"),
+    "show-robot-pose-nan": (lambda c: _show(c, data=c.edit_robot(_pose(1, 2, float("nan")))), "finite 4x4"),
+    "show-robot-pose-3x3": (
+        lambda c: _show(c, data=c.edit_robot(lambda m: m["camera"].update(pose_in_base_link=[[1, 0, 0], [0, 1, 0], [0, 0, 1]]))), "4x4"),
+    "show-robot-pose-not-rotation": (lambda c: _show(c, data=c.edit_robot(_pose(0, 0, 5.0))), "is not a rotation"),
+    "show-robot-width-zero": (lambda c: _show(c, data=c.edit_robot(_set(("camera", "width"), 0))), "width and height"),
+    "show-robot-rate-negative": (lambda c: _show(c, data=c.edit_robot(_set(("sampling_rate_hz",), -10))), "sampling_rate_hz must be positive"),
+    "show-robot-table-text": (lambda c: _show(c, data=c.edit_robot(_set(("table_z_m",), "low"))), "table_z_m must be a finite number"),
+    "show-robot-not-json": (
+        lambda c: _show(c) if (c.data() / "dabbing" / "robot.json").write_text("{oops") else [], "not a readable JSON"),
+    "show-robot-missing-camera": (lambda c: _show(c, data=c.edit_robot(lambda m: m.pop("camera"))), "missing camera"),
+    "show-data-files-up": (lambda c: _show(c, data=c.edit_card(_card_path("../outside/*.parquet"))), "must be a relative path inside"),
+    "show-data-files-absolute": (lambda c: _show(c, data=c.edit_card(_card_path("/etc/*.parquet"))), "must be a relative path inside"),
+    "show-parquet-links-out": (lambda c: _show(c, data=_parquet_links_out(c)), "links out of the dataset folder"),
+    "show-card-not-utf8": (lambda c: _show(c) if _write(c.data() / "README.md", b"---\n\xff\xfe\n---\n") else [], "not UTF-8"),
+    "show-card-no-front-matter": (lambda c: _show(c) if (c.data() / "README.md").write_text("# a dataset\n") else [], "no YAML front matter"),
+    "show-index-negative": (lambda c: _show(c, "--index", "-1"), "out of range"),
+    "agreement-robot-fx-zero": (lambda c: ["data", "agreement", str(c.edit_robot(_set(("camera", "fx"), 0))), "--task", "dabbing"],
+                                "fx and fy must be positive"),
+    "agreement-robot-pose-nan": (lambda c: ["data", "agreement", str(c.edit_robot(_pose(2, 3, float("inf")))), "--task", "dabbing"],
+                                 "finite 4x4"),
+    "agreement-stats-zero-range": (lambda c: ["data", "agreement", str(c.edit_stats(_flat_stats)), "--task", "dabbing"], "zero range"),
+    "agreement-missing-folder": (lambda c: ["data", "agreement", str(c.tmp / "none"), "--task", "dabbing"], "no such dataset folder"),
+    "push-stats-zero-range": (lambda c: ["data", "push", str(c.edit_stats(_flat_stats)), "--repo-id", "me/x"], "zero range"),
+    "push-missing-folder": (lambda c: ["data", "push", str(c.tmp / "none"), "--repo-id", "me/x"], "no such dataset folder"),
+    # generate: sizes, files that are not what they say
+    "generate-image-bomb": (lambda c: c.generate(image=c.bomb()), "decompression bomb"),
+    "generate-image-dev-zero": (lambda c: c.generate(image=Path("/dev/zero")), "is not a regular file"),
+    "generate-image-folder": (lambda c: c.generate(image=c.tmp), "is a folder"),
+    "generate-image-empty-file": (lambda c: c.generate(image=_write(c.tmp / "e.png", b"")), "not an image"),
+    "generate-rate-subnormal": (lambda c: c.generate("--rate-hz", "1e-320"), "--rate-hz must be a positive number from"),
+    "generate-rate-huge": (lambda c: c.generate("--rate-hz", "1e300"), "--rate-hz must be a positive number from"),
+    "generate-rate-inf": (lambda c: c.generate("--rate-hz", "inf"), "--rate-hz must be a positive number"),
+    "generate-num-text": (lambda c: c.generate("--num", "many"), "invalid int value"),
+    "generate-seed-huge": (lambda c: c.generate("--seed", str(2**33)), "seed must be"),
+    "generate-spread-nan": (lambda c: c.generate("--spread", "nan"), "--spread must be a finite number"),
+    "generate-emphasis-inf": (lambda c: c.generate("--emphasis", "inf"), "--emphasis must be a finite number"),
+    "generate-spec-empty": (lambda c: c.generate(spec=""), "empty specification"),
+    "generate-spec-too-long": (lambda c: c.generate(spec="press hard " * 200), "at most 1000 characters"),
+    "generate-spec-pouring-words": (lambda c: c.generate(spec="pour into the red cup"), "unknown word"),
+    "generate-ckpt-dev-zero": (lambda c: c.generate(ckpt=Path("/dev/zero")), "is not a regular file"),
+    "generate-ckpt-folder-not-export": (lambda c: c.generate(ckpt=c.user_folder("thesis.tex")), "not a weaklfd export folder"),
+    "generate-ckpt-nan-weights": (lambda c: c.generate(ckpt=c.tampered_ckpt(_nan_weights)), "hold NaN or inf"),
+    "generate-ckpt-width-huge": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"]["network"].update(decoder_width=10**7))),
+        "decoder_width must be an integer in [1, 4096]"),
+    "generate-ckpt-latent-huge": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"]["network"].update(latent_dim=10**9))),
+        "latent_dim must be an integer in [1, 4096]"),
+    "generate-ckpt-trajectory-huge": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"].update(trajectory_shape=[10**8, 14]))),
+        "trajectory size must be an integer in [1, 4096]"),
+    "generate-ckpt-hparams-number": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k.update(hyper_parameters=5))), "not a weaklfd model"),
+    "generate-ckpt-network-number": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["hyper_parameters"].update(network=5))), "does not describe a weaklfd model"),
+    "generate-ckpt-state-missing-tensor": (
+        lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k["state_dict"].pop(next(iter(k["state_dict"]))))), "do not fit its config"),
+    "generate-export-model-number": (lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "model": 5})), "no model configuration"),
+    "generate-export-config-list": (lambda c: c.generate(ckpt=c.edit_export(lambda j: [j])), "not a weaklfd export"),
+    "generate-export-config-nan": (
+        lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "float16_check": float("nan")})), "strict JSON does not allow"),
+    "generate-export-config-not-json": (
+        lambda c: c.generate(ckpt=c.export()) if (c.export() / "config.json").write_text("{oops") else [], "not valid JSON"),
+    "generate-export-version-text": (
+        lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "format_version": "two"})), "not an integer"),
+    "generate-export-version-future": (
+        lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "format_version": 99})), "this weaklfd reads up to"),
+    "generate-export-width-huge": (
+        lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "model": {**j["model"], "decoder_width": 10**7}})),
+        "decoder_width must be an integer in [1, 4096]"),
+    "generate-export-int-as-float": (lambda c: c.generate(ckpt=_int_buffer_as_float(c)), "is stored as float32, expected"),
+    "generate-export-weights-garbage": (
+        lambda c: c.generate(ckpt=c.export()) if _write(c.export() / "model.safetensors", b"\x10\x00\x00\x00\x00\x00\x00\x00{garbage") else [],
+        "not a readable safetensors file"),
+    "generate-export-weights-missing": (
+        lambda c: c.generate(ckpt=c.export()) if (c.export() / "model.safetensors").unlink() is None else [], "has no model.safetensors"),
+    "generate-disk-full": (lambda c: _no_space("numpy.savez")(c, c.generate()), "No space left on device"),
+    # evaluate: sizes
+    "evaluate-num-huge": (lambda c: c.evaluate("--num", "1000000"), "--num must be an integer from 1 to 10000"),
+    "evaluate-num-1e9": (lambda c: c.evaluate("--num", "1e9"), "--num must be an integer from 1 to 10000"),
+    "evaluate-num-zero": (lambda c: c.evaluate("--num", "0"), "--num must be an integer from 1 to 10000"),
+    "evaluate-seed-negative": (lambda c: c.evaluate("--seed", "-1"), "--seed must be an integer from 0"),
+    "evaluate-ckpt-missing": (lambda c: c.evaluate(ckpt=c.tmp / "none.ckpt"), "does not exist"),
+    "evaluate-ckpt-dev-zero": (lambda c: c.evaluate(ckpt=Path("/dev/zero")), "is not a regular file"),
+    "evaluate-data-missing": (lambda c: ["evaluate", "--ckpt", str(c.ckpt), "--data", str(c.tmp / "none"), "--quiet"], "does not exist"),
+    # export: sizes, the user's folders, a full disk
+    "export-check-num-huge": (lambda c: c.export_args("--dtype", "float16", "--data", str(c.dataset_dir), "--check-num", "1000000"),
+                              "--check-num must be an integer from 1 to 1000"),
+    "export-check-num-zero": (lambda c: c.export_args("--check-num", "0"), "--check-num must be"),
+    "export-min-agreement-nan": (lambda c: c.export_args("--dtype", "float16", "--data", str(c.dataset_dir), "--min-agreement", "nan"),
+                                 "--min-agreement must be a number from 0 to 1"),
+    "export-min-agreement-above-one": (lambda c: c.export_args("--min-agreement", "1.5"), "--min-agreement must be a number from 0 to 1"),
+    "export-overwrite-user-folder": (lambda c: c.export_args("--overwrite", out=c.user_folder("thesis.tex", "README.md")),
+                                     "is not a weaklfd export folder"),
+    "export-overwrite-export-with-notes": (
+        lambda c: (c.export() / "notes.txt").write_text("mine") and c.export_args("--overwrite", out=c.export()), "holds notes.txt"),
+    "export-overwrite-a-file": (lambda c: c.export_args("--overwrite", out=_write(c.tmp / "exp", b"x")), "is not a folder"),
+    "export-exists": (lambda c: c.export_args(out=c.export()), "pass --overwrite"),
+    "export-float16-without-data": (lambda c: c.export_args("--dtype", "float16"), "give --data"),
+    "export-ckpt-dev-zero": (lambda c: ["export", "--ckpt", "/dev/zero", "--out", str(c.tmp / "exp")], "is not a regular file"),
+    "export-disk-full": (lambda c: _no_space("weaklfd.pretrained.save_file")(c, c.export_args()), "No space left on device"),
+    # fit: the data's metadata, a file that is not a checkpoint
+    "fit-robot-fx-zero": (lambda c: c.fit(data=c.edit_robot(_set(("camera", "fx"), 0))), "fx and fy must be positive"),
+    "fit-robot-pose-nan": (lambda c: c.fit(data=c.edit_robot(_pose(0, 0, float("nan")))), "finite 4x4"),
+    "fit-stats-zero-range": (lambda c: c.fit(data=c.edit_stats(_flat_stats)), "zero range"),
+    "fit-data-files-up": (lambda c: c.fit(data=c.edit_card(_card_path("../outside/*.parquet"))), "must be a relative path inside"),
+    "fit-ckpt-dev-zero": (lambda c: c.fit("--ckpt_path", "/dev/zero"), "is not a regular file"),
+}
+CASES.update(MORE)
+
+
 def _tree(root: Path) -> set[str]:
     return {str(p.relative_to(root)) for p in root.rglob("*")}
 
 
 def test_the_corpus_is_large_enough():
-    assert len(CASES) >= 40
+    assert len(CASES) >= 150
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

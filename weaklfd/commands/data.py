@@ -15,8 +15,9 @@ import argparse
 import time
 from pathlib import Path
 
-from rich.console import Console
 from rich.table import Table
+
+from weaklfd.console import cli_console
 
 from weaklfd.atomic import atomic_files
 from weaklfd.errors import DatasetError
@@ -64,7 +65,7 @@ def _summary(path: Path, seconds: float, verb: str) -> None:
     for info in infos:
         for split in info.get("splits", []):
             table.add_row(str(info.get("config_name")), str(split["name"]), str(split["num_examples"]))
-    console = Console()
+    console = cli_console()
     console.print(f"{verb} {path} in {seconds:.1f} s")
     console.print(table)
 
@@ -96,7 +97,7 @@ def push(args: argparse.Namespace) -> int:
     from weaklfd.hub import push_dataset
 
     url = push_dataset(args.dir, args.repo_id, token=args.token, private=args.private)
-    Console().print(f"pushed {args.dir} to {url}")
+    cli_console().print(f"pushed {args.dir} to {url}")
     return 0
 
 
@@ -132,7 +133,7 @@ def show(args: argparse.Namespace) -> int:
             if not cv2.imwrite(str(tmps[1]), cv2.cvtColor(row["image"], cv2.COLOR_RGB2BGR)):
                 raise DatasetError(f"could not write {args.scene_out}")
     for out in outs:
-        Console().print(f"wrote {out}")
+        cli_console().print(f"wrote {out}")
     return 0
 
 
@@ -153,10 +154,10 @@ def agreement(args: argparse.Namespace) -> int:
     for part in ("groups", "labels", "compositions"):
         for name, v in out[part].items():
             table.add_row(f"{part[:-1]} {name}", "-" if v["share"] is None else f"{v['share']:.3f}", str(v["rows"]))
-    Console().print(table)
+    cli_console().print(table)
     if args.json is not None:
         write_json(args.json, {"data": str(args.dir), "task": args.task, **out})
-        Console().print(f"wrote {args.json}")
+        cli_console().print(f"wrote {args.json}")
     return 0
 
 
@@ -167,7 +168,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     tasks = sorted(TASKS)
 
     p = actions.add_parser("build", help="simulate the datasets and write the folder")
-    p.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help="dataset folder to create")
+    p.add_argument("--out", type=Path, default=Path(DEFAULT_OUT), help=f"dataset folder to create (default {DEFAULT_OUT})")
     p.add_argument("--seed", type=seed_type, default=0,
                    help="simulator seed, 0 .. 2**32-1 (same seed, same bytes on one machine and venv; "
                         "a fresh one has built other training-split bytes)")
@@ -184,31 +185,31 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.set_defaults(run=build)
 
     p = actions.add_parser("import", help="package real recordings (layout: datamodules/RAW_LAYOUT.md)")
-    p.add_argument("raw_dir", type=Path, metavar="RAW_DIR")
-    p.add_argument("--task", required=True, choices=tasks)
+    p.add_argument("raw_dir", type=Path, metavar="RAW_DIR", help="folder of demonstration folders (frame.png, trajectory.csv or .npz, label.txt)")
+    p.add_argument("--task", required=True, choices=tasks, help="the config the recordings are of; their labels must be its words")
     p.add_argument("--out", type=Path, required=True, help="dataset folder to create")
-    p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder (one weaklfd wrote) once the new one is complete")
     p.set_defaults(run=import_)
 
     p = actions.add_parser("push", help="upload a dataset folder to the Hugging Face Hub")
-    p.add_argument("dir", type=Path, metavar="DIR")
+    p.add_argument("dir", type=Path, metavar="DIR", help="the dataset folder to upload (checked first)")
     p.add_argument("--repo-id", required=True, help="user/name of the dataset repository")
-    p.add_argument("--private", action="store_true")
+    p.add_argument("--private", action="store_true", help="create the repository as private (an existing one keeps its visibility)")
     p.add_argument("--token", default=None, help="Hub token (default: HF_TOKEN or the logged-in token)")
     p.set_defaults(run=push)
 
     p = actions.add_parser("show", help="draw one demonstration to a PNG")
-    p.add_argument("dir", type=Path, metavar="DIR")
-    p.add_argument("--task", default="dabbing", choices=tasks)
-    p.add_argument("--split", default="train")
-    p.add_argument("--index", type=int, default=0)
-    p.add_argument("--out", type=Path, default=Path("demo.png"))
+    p.add_argument("dir", type=Path, metavar="DIR", help="the dataset folder")
+    p.add_argument("--task", default="dabbing", choices=tasks, help="config (default dabbing)")
+    p.add_argument("--split", default="train", help="split (default train)")
+    p.add_argument("--index", type=int, default=0, help="row of the split, from 0 (default 0)")
+    p.add_argument("--out", type=Path, default=Path("demo.png"), help="the picture, *.png (default demo.png)")
     p.add_argument("--scene-out", type=Path, default=None, help="also write the bare scene image (PNG)")
     p.set_defaults(run=show)
 
     p = actions.add_parser("agreement", help="how often the heuristics agree with the simulated demonstrators' intent")
-    p.add_argument("dir", type=Path, metavar="DIR")
-    p.add_argument("--task", default="dabbing", choices=tasks)
+    p.add_argument("dir", type=Path, metavar="DIR", help="the dataset folder")
+    p.add_argument("--task", default="dabbing", choices=tasks, help="config (default dabbing)")
     p.add_argument("--split", action="append", choices=("train", "test"), help="split to pool (repeatable; default both)")
     p.add_argument("--json", type=Path, default=None, help="also write the shares to this JSON file")
     p.set_defaults(run=agreement)

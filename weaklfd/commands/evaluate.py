@@ -17,6 +17,8 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 
+from weaklfd.console import cli_console
+
 
 def count(text: str, flag: str, minimum: int = 1, maximum: int | None = None) -> int:
     """An integer option read from its text; one clear error line (WeakLFDError) otherwise.
@@ -40,7 +42,7 @@ def count(text: str, flag: str, minimum: int = 1, maximum: int | None = None) ->
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("evaluate", help="heuristic accuracy of generated trajectories, disentanglement; metrics.json")
     p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt) or an export folder (weaklfd export, e.g. models/dabbing)")
-    p.add_argument("--data", default="weak-label-lfd", help="dataset folder with the test scenes")
+    p.add_argument("--data", default="weak-label-lfd", help="dataset folder with the test scenes (default weak-label-lfd)")
     p.add_argument("--out", default=None, help="folder for metrics.json (and figures/ with --figures)")
     p.add_argument("--num", default="100", help="trajectories per scene and label, 1 .. 10000 (default 100; paper: 1000)")
     p.add_argument("--seed", default="0", help="seed of the latent draws, 0 .. 2**32-1 (default 0)")
@@ -111,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     from weaklfd.limits import MAX_EVALUATE
 
     num, seed = count(args.num, "--num", maximum=MAX_EVALUATE), count(args.seed, "--seed", minimum=0, maximum=2**32 - 1)
-    console = Console(stderr=False)
+    console = cli_console()
     progress = Progress(
         TextColumn("evaluate"), BarColumn(), MofNCompleteColumn(), TextColumn("trajectories"),
         TimeElapsedColumn(), TimeRemainingColumn(), console=Console(stderr=True), disable=args.quiet, transient=True,

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import argparse
 
-from rich.console import Console
 
+from weaklfd.console import cli_console
 from weaklfd.commands.data import seed_type
 
 
@@ -26,7 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the label's typical trajectory only")
     p.add_argument("--emphasis", default="1", help="how far each specified label is pushed along its concept axis away from the group's other labels: 1 (default) the paper's sampling, 1.5 half as far again")
-    p.add_argument("--rate-hz", type=float, default=10.0, help="control rate for time from start, > 0 (default 10)")
+    p.add_argument("--rate-hz", type=float, default=10.0, help="control rate in Hz that maps steps to time from start, 0.001 .. 100000 (default 10.0)")
     p.set_defaults(run=run)
 
 
@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     paths, verdicts = generate_files(args.ckpt, args.image, args.spec, args.num, args.out, args.seed, args.rate_hz, sampler=args.sampler, spread=args.spread,
                            emphasis=args.emphasis)
-    console = Console()
+    console = cli_console()
     for kind, path in paths.items():
         console.print(f"wrote {kind}: {path}")
     if verdicts is not None:  # the paper's appendix-B heuristics, as the evaluation judges

@@ -22,7 +22,11 @@ be added to a committed study without losing or retraining the others.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -194,10 +198,59 @@ def _env(threads: int) -> dict[str, str]:
     return env
 
 
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+STOP_WAIT = 10.0  # seconds a stopped child has to finish its step before it is killed
+
+
+def _die_with_parent(parent: int) -> Callable[[], None]:
+    """The child's ``preexec_fn``: the kernel sends it SIGTERM when the study's process dies (``kill -9``
+    included), so no training outlives the study and holds its run folder. Linux only; elsewhere a no-op."""
+
+    def preexec() -> None:
+        try:
+            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        except (OSError, AttributeError):
+            return
+        if os.getppid() != parent:  # the parent died before the line above: nobody is left to signal it
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    return preexec
+
+
+def start_job(cmd: list[str], log, threads: int) -> subprocess.Popen:
+    """A child in its own process group (its data-loader workers too), ended with the study (:func:`_die_with_parent`)."""
+    return subprocess.Popen(
+        cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=_env(threads),
+        preexec_fn=_die_with_parent(os.getpid()), process_group=0,
+    )
+
+
+def stop_jobs(processes: list[subprocess.Popen], wait: float = STOP_WAIT) -> None:
+    """SIGTERM to each child's process group, then SIGKILL to those still running after ``wait`` seconds."""
+    live = [p for p in processes if p.poll() is None]
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        for process in live:
+            try:
+                os.killpg(process.pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+        deadline = time.monotonic() + wait
+        for process in live:
+            try:
+                process.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        live = [p for p in live if p.poll() is None]
+        if not live:
+            return
+
+
 def run_jobs(jobs: list[Job], parallel: int, threads: int, report: Callable[[str], None] = print) -> list[Job]:
     """Run jobs ``parallel`` at a time with ``threads`` torch threads each; returns the failed ones.
 
-    A job's follow-ups (its evaluation) are queued when it succeeds. Ctrl-C stops every child.
+    A job's follow-ups (its evaluation) are queued when it succeeds. Ctrl-C, an error, or the end of the
+    study stops every child and its process group; a child also ends when the study's process is killed.
     """
     pending, active, failed = list(jobs), [], []
     try:
@@ -208,7 +261,7 @@ def run_jobs(jobs: list[Job], parallel: int, threads: int, report: Callable[[str
                 path.parent.mkdir(parents=True, exist_ok=True)
                 job.log = open(path, "a")  # a resumed run keeps its earlier output
                 job.started = time.perf_counter()
-                job.process = subprocess.Popen(job.cmd, stdout=job.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=_env(threads))
+                job.process = start_job(job.cmd, job.log, threads)
                 report(f"start {job.kind:8s} {job.run.name}  (log {path})")
                 active.append(job)
             time.sleep(0.5)
@@ -223,12 +276,11 @@ def run_jobs(jobs: list[Job], parallel: int, threads: int, report: Callable[[str
                     tail = _last_line(job.run.log_path(job.kind))
                     report(f"FAIL  {job.kind:8s} {job.run.name}  exit {job.process.returncode}: {tail}")
                     failed.append(job)
-    except KeyboardInterrupt:
+    finally:  # Ctrl-C or an error here: no child is left running (nor its group: data-loader workers)
+        stop_jobs([job.process for job in active if job.process is not None])
         for job in active:
-            job.process.terminate()
-        for job in active:
-            job.process.wait()
-        raise
+            if job.log is not None and not job.log.closed:
+                job.log.close()
     return failed
 
 

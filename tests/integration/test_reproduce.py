@@ -167,3 +167,85 @@ def test_missing_data_folder_is_one_line(tmp_path, capsys):
     code = main(["reproduce", "--out", str(tmp_path / "o"), "--data", str(tmp_path / "none")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "does not exist" in err[0]
+
+
+def _gone(pid: int, within: float) -> bool:
+    import os
+    import time
+
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+STUDY = """
+import sys
+from pathlib import Path
+from weaklfd.reproduce import Job, Run, run_jobs
+out = Path(sys.argv[1])
+run = Run("dabbing", "vae", 0, out / "vae.yaml", out)
+child = [sys.executable, "-c", "import os, time; open(%r, 'w').write(str(os.getpid())); time.sleep(120)" % str(out / "child.pid")]
+run_jobs([Job(run, "fit", child)], parallel=1, threads=1, report=lambda line: None)
+"""
+
+
+def test_a_killed_study_takes_its_trainings_with_it(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    study = subprocess.Popen([sys.executable, "-c", STUDY, str(tmp_path)])
+    pid_file = tmp_path / "child.pid"
+    deadline = time.monotonic() + 60
+    while not (pid_file.is_file() and pid_file.read_text()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    child = int(pid_file.read_text())
+    assert not _gone(child, 0.2)  # the training is running
+    os.kill(study.pid, signal.SIGKILL)  # kill -9: the study runs no cleanup of its own
+    study.wait()
+    assert _gone(child, 5.0), "the training outlived the killed study"
+
+
+def test_a_run_folder_held_by_a_dead_runs_leftover_is_taken_over(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    from weaklfd.run_folder import LOCK_FILE, RunFolderError, run_folder_lock
+
+    folder = tmp_path / "runs" / "vae" / "seed_0"
+    folder.mkdir(parents=True)
+    (folder / "metrics.csv").write_text("epoch,step\n")
+    # the holder forks a worker (as a data loader does) and dies: the worker keeps the lock's file open
+    holder = f"""
+import os, sys, time
+from weaklfd.run_folder import run_folder_lock
+with run_folder_lock({str(folder)!r}):
+    if os.fork() == 0:
+        open({str(tmp_path / 'worker.pid')!r}, 'w').write(str(os.getpid()))
+        time.sleep(60)
+        os._exit(0)
+    while not os.path.exists({str(tmp_path / 'worker.pid')!r}):
+        time.sleep(0.05)
+    os._exit(0)
+"""
+    subprocess.run([sys.executable, "-c", holder], check=True, timeout=60)
+    worker = int((tmp_path / "worker.pid").read_text())
+    try:
+        assert (folder / LOCK_FILE).is_file() and not _gone(worker, 0.2)
+        with run_folder_lock(folder):  # the pid in the lock is dead: taken over, not "in use"
+            assert (folder / LOCK_FILE).read_text() == str(os.getpid())
+            with pytest.raises(RunFolderError, match="in use by another process"):  # while held by a live one: refused
+                with run_folder_lock(folder):
+                    pass
+    finally:
+        os.kill(worker, 9)
+    time.sleep(0)

@@ -271,34 +271,39 @@ def _sha256_text(path: Path) -> str | None:
         return None
 
 
-def data_effort_model(config: dict, data_dir: str | Path | None = None) -> dict | None:
+def data_effort_model(config: dict, data_dir: str | Path | None = None, strict: bool = True) -> dict | None:
     """The ``effort_model`` of the training data's ``robot.json`` (what the simulator put in the efforts:
     gravity, the counterbalance spring, contact, noise), from ``data_dir`` or else the dataset folder the
     export records (``config.json``'s ``data.dataset``, relative to the working directory).
 
     The folder must be the data the model was trained on: its dataset card's sha256 must be the one the
-    export recorded. A ``data_dir`` given explicitly that is not is refused; a recorded folder that is
-    missing or has changed gives None (the card then says it could not read the effort model).
+    export recorded. With ``strict``, a ``data_dir`` that is not is refused (CardError); otherwise it is
+    passed over for the recorded folder. A recorded folder that is missing or has changed gives None
+    (the card then says the effort model was not at hand).
     """
     data = config.get("data") or {}
-    explicit = data_dir is not None
-    folder = Path(data_dir) if explicit else (Path(str(data["dataset"])) if data.get("dataset") else None)
-    if folder is None or not folder.is_dir():
-        if explicit:
-            raise CardError(f"--data {folder} is not a dataset folder")
-        return None
-    recorded, found = data.get("card_sha256"), _sha256_text(folder / "README.md")
+    candidates = ([(Path(data_dir), strict)] if data_dir is not None else []) + (
+        [(Path(str(data["dataset"])), False)] if data.get("dataset") else [])
+    for folder, refuse in candidates:
+        try:
+            return _effort_model_of(folder, config["task"], data.get("card_sha256"))
+        except CardError:
+            if refuse:
+                raise
+    return None
+
+
+def _effort_model_of(folder: Path, task: str, recorded: str | None) -> dict:
+    if not folder.is_dir():
+        raise CardError(f"--data {folder} is not a dataset folder")
+    found = _sha256_text(folder / "README.md")
     if recorded and found != recorded:
-        if explicit:
-            raise CardError(f"--data {folder} is not the data the model was trained on (dataset card sha256 "
-                            f"{(found or 'missing')[:12]}..., the export records {recorded[:12]}...)")
-        return None
+        raise CardError(f"--data {folder} is not the data the model was trained on (dataset card sha256 "
+                        f"{(found or 'missing')[:12]}..., the export records {recorded[:12]}...)")
     try:
-        meta = load_metadata(folder, config["task"])
+        meta = load_metadata(folder, task)
     except (FileNotFoundError, ValueError) as err:
-        if explicit:
-            raise CardError(f"--data {folder}: {' '.join(str(err).split())[:160]}") from None
-        return None
+        raise CardError(f"--data {folder}: {' '.join(str(err).split())[:160]}") from None
     effort = meta.get("effort_model")
     return effort if isinstance(effort, dict) else {}
 
@@ -434,6 +439,15 @@ def check_load_id(load_id: str) -> str:
     return text
 
 
+def default_load_id(model_dir: str | Path) -> str:
+    """The export folder as the card's load id, when it is a plain path (else CardError: give one)."""
+    try:
+        return check_load_id(str(model_dir))
+    except CardError:
+        raise CardError(f"the folder {str(model_dir)!r} is not a plain path to paste into the card's example: "
+                        "give --load-id (a Hub repo id or a plain path)") from None
+
+
 def weights_sha256(model_dir: str | Path) -> str | None:
     """sha256 of the export's ``model.safetensors`` (the bytes users download), None without one."""
     path = Path(model_dir) / WEIGHTS_FILE
@@ -457,7 +471,7 @@ def card_identity(model_dir: str | Path) -> dict:
 
 # ----------------------------------------------------------------------------------- card
 def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-label-lfd", load_id: str | None = None,
-                data_dir: str | Path | None = None) -> ModelCard:
+                data_dir: str | Path | None = None, strict_data: bool = True) -> ModelCard:
     """The card of an export folder with the numbers of an evaluation.
 
     Args:
@@ -468,13 +482,14 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
             repo id or a plain path (:func:`check_load_id`).
         data_dir: the training data's folder, whose ``robot.json`` describes the simulated efforts
             (:func:`data_effort_model`); None: the folder the export records, if it is here unchanged.
+        strict_data: refuse a ``data_dir`` that is not the training data (False: pass it over).
     """
     model_dir = Path(model_dir)
-    load_id = check_load_id(load_id if load_id is not None else str(model_dir))
+    load_id = check_load_id(load_id) if load_id is not None else default_load_id(model_dir)
     model = WeakLabelModel.from_pretrained(model_dir)
     config = json.loads((model_dir / CONFIG_FILE).read_text(encoding="utf-8"))
     check_metrics(metrics, config)
-    effort = data_effort_model(config, data_dir)
+    effort = data_effort_model(config, data_dir, strict_data)
     losses = recipe_losses(model_dir)
     task, variant = config["task"], config["variant"]
     name = f"weaklfd-{task}-{variant}"
@@ -510,11 +525,11 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
 
 
 def write_card(model_dir: str | Path, metrics_path: str | Path | None, out: str | Path, dataset_id: str = "weak-label-lfd",
-               load_id: str | None = None, data_dir: str | Path | None = None) -> Path:
+               load_id: str | None = None, data_dir: str | Path | None = None, strict_data: bool = True) -> Path:
     """Render the card and write it to ``out`` atomically (``weaklfd card``, ``weaklfd export``); it is re-read
     with ``ModelCard.load`` before it replaces anything. ``metrics_path`` None: a card with nothing measured."""
     metrics = load_metrics(metrics_path) if metrics_path is not None else {"task": json.loads((Path(model_dir) / CONFIG_FILE).read_text(encoding="utf-8")).get("task")}
-    card = render_card(model_dir, metrics, dataset_id, load_id, data_dir)
+    card = render_card(model_dir, metrics, dataset_id, load_id, data_dir, strict_data)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(out) as tmp:

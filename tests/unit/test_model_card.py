@@ -233,6 +233,10 @@ def test_data_of_another_build_is_refused_and_missing_data_is_said(export32, dat
     with pytest.raises(CardError, match="is not the data the model was trained on"):
         write_card(export32, metrics, tmp_path / "x.md", data_dir=other)
     assert not (tmp_path / "x.md").exists()
+    from weaklfd.model_card import data_effort_model
+
+    config = json.loads((export32 / "config.json").read_text())  # export's --data (its scenes) is passed over instead
+    assert data_effort_model(config, other, strict=False)["counterbalance"]["cancelled_fraction_of_link_gravity"] == 0.9
     moved = tmp_path / "moved"
     import shutil
 
@@ -264,6 +268,19 @@ def test_a_load_id_lands_in_the_example_as_a_python_string(export32, tmp_path, l
     call = ast.parse(line.strip()).body[0].value  # m = WeakLabelModel.from_pretrained(...)
     assert [ast.literal_eval(a) for a in call.args] == [load_id]
     assert f"weaklfd demo --model {load_id}`" in card.text
+
+
+def test_a_folder_that_is_no_plain_path_needs_a_load_id(export32, tmp_path):
+    import shutil
+
+    from weaklfd.model_card import default_load_id
+
+    spaced = tmp_path / "my exports" / "dabbing"
+    shutil.copytree(export32, spaced)
+    with pytest.raises(CardError, match="is not a plain path to paste into the card's example: give --load-id"):
+        write_card(spaced, None, tmp_path / "c.md")
+    assert 'from_pretrained("me/x")' in ModelCard.load(write_card(spaced, None, tmp_path / "c.md", load_id="me/x")).text
+    assert default_load_id("models/dabbing") == "models/dabbing"
 
 
 # ------------------------------------------------------------------------------ export writes the card

@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     import shutil
 
     from weaklfd.errors import WeakLFDError
-    from weaklfd.model_card import check_load_id, load_metrics, write_card
+    from weaklfd.model_card import check_load_id, default_load_id, load_metrics, write_card
     from weaklfd.pretrained import export_checkpoint
     from weaklfd.publish import CARD_FILE
 
@@ -43,10 +43,14 @@ def run(args: argparse.Namespace) -> int:
         raise WeakLFDError(f"--check-num must be at least 1, got {args.check_num}")
     if args.metrics is not None:
         load_metrics(args.metrics)  # a broken metrics.json is refused before anything is exported
-    check_load_id(args.load_id if args.load_id is not None else str(args.out))
+    if args.load_id is not None:  # what the card will paste, checked before the export is made
+        check_load_id(args.load_id)
+    else:
+        default_load_id(args.out)
     result = export_checkpoint(args.ckpt, args.out, args.dtype, args.data, args.check_num, args.min_agreement, args.overwrite)
     try:  # the card of what was just exported (atomic: README.md appears whole); without it there is no export
-        card = write_card(result["path"], args.metrics, result["path"] / CARD_FILE, args.dataset_id, args.load_id, args.data)
+        # --data is the scenes' folder here: used for the card's effort model only if it is the training data
+        card = write_card(result["path"], args.metrics, result["path"] / CARD_FILE, args.dataset_id, args.load_id, args.data, strict_data=False)
     except WeakLFDError as err:
         shutil.rmtree(result["path"], ignore_errors=True)
         raise type(err)(f"{err} (nothing exported to {args.out})") from None

@@ -308,3 +308,7 @@ class WeakLabelDataModule(L.LightningDataModule):
 
     def test_dataloader(self) -> DataLoader:
         return self._loader(self.test_set, "test")
+
+    def predict_dataloader(self) -> DataLoader:
+        """The test split, clean and in order (``weaklfd predict``)."""
+        return self._loader(self.test_set, "test")

@@ -20,7 +20,7 @@ from weaklfd.losses import Step, loss_terms
 from weaklfd.losses.paper import WeakLabels
 from weaklfd.model.config import Architecture, ModelConfig, json_ready
 from weaklfd.model.network import WeakLabelNet
-from weaklfd.schema import IMAGE, LABELS, TRAJECTORY
+from weaklfd.schema import DEMO_ID, IMAGE, LABELS, TRAJECTORY
 
 # the random streams of a step, by name; each number seeds its own generator (never renumber one)
 STREAMS = {"train": 0, "val": 1, "test": 2, "disc": 3, "train_transport": 10, "val_transport": 11, "test_transport": 12}
@@ -141,6 +141,19 @@ class WeakLabelModule(L.LightningModule):
 
     def test_step(self, batch: dict, batch_idx: int) -> None:
         self._accumulate(self._losses(batch, "test", batch_idx)[1], len(batch[LABELS]))
+
+    def predict_step(self, batch: dict, batch_idx: int) -> dict[str, torch.Tensor]:
+        """A batch's reconstruction and codes, on the CPU (``weaklfd predict`` writes them to predictions.pt).
+
+        Returns ``reconstruction`` (B, T, C) normalised, its joint ``positions`` and ``efforts`` (B, T, 7),
+        the image code ``i`` (B, I), the posterior ``mean`` and ``logvar`` and its draw ``c`` (B, Z), and the
+        batch's ``labels`` (B, G) and ``demo_id`` (B,). The draw comes from the test stream: the same every run.
+        """
+        out = self.net(batch[IMAGE], batch[TRAJECTORY], self._noise("test", batch_idx), self.global_step)
+        positions, efforts = self.net.denormalize(out["recon"])
+        values = {"reconstruction": out["recon"], "positions": positions, "efforts": efforts,
+                  **{k: out[k] for k in ("i", "mean", "logvar", "c")}, "labels": batch[LABELS], "demo_id": batch[DEMO_ID]}
+        return {k: v.detach().cpu() for k, v in values.items()}
 
     def _check_finite(self, loss: torch.Tensor, what: str = "loss") -> None:
         """Stop a diverged fit at once rather than train on NaN: the checkpoints keep the last finite epoch."""

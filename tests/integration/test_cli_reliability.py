@@ -4,6 +4,7 @@ after its check runs no code, a fit reports where its checkpoints are, one write
 from __future__ import annotations
 
 import csv
+import io
 import os
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import torch
 
 from conftest import RECIPES, fit
 from weaklfd.checkpoint import read_checkpoint
+from weaklfd.cli import main
 from weaklfd.pretrained import load_model
 
 SHORT = ["--trainer.limit_train_batches", "3", "--trainer.limit_val_batches", "1"]
@@ -19,6 +21,10 @@ SHORT = ["--trainer.limit_train_batches", "3", "--trainer.limit_val_batches", "1
 def _rows(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
+
+
+def _rows_text(text):
+    return list(csv.DictReader(io.StringIO(text)))
 
 
 def test_resume_keeps_the_whole_metrics_history(tmp_path, dataset_dir):
@@ -37,6 +43,38 @@ def test_resume_keeps_the_whole_metrics_history(tmp_path, dataset_dir):
     assert fit(RECIPES / "smoke.yaml", dataset_dir, resumed, *SHORT, "--trainer.max_epochs", "3", "--ckpt_path", str(last)) == 0
     c = _rows(resumed / "smoke/version_1/metrics.csv")
     assert sorted({r["epoch"] for r in c}) == ["0", "1", "2"]
+    # resuming a finished run trains nothing and keeps its history byte for byte, the run named or not
+    for run, named in (("version_0", fixed), ("version_1", [])):
+        before = (resumed / "smoke" / run / "metrics.csv").read_bytes()
+        assert fit(RECIPES / "smoke.yaml", dataset_dir, resumed, *SHORT, *named, "--ckpt_path", "last") == 0
+        assert (resumed / "smoke" / run / "metrics.csv").read_bytes() == before, run
+    before_test = (resumed / "smoke/version_0/metrics.csv").read_text()
+    # and a test into a run's folder adds its row after the fit's
+    test = ["test", "--config", str(RECIPES / "smoke.yaml"), "--data.path", str(dataset_dir), "--trainer.limit_test_batches", "2",
+            "--trainer.logger.init_args.save_dir", str(resumed), *fixed, "--ckpt_path", str(last)]
+    assert main(test) == 0
+    rows = _rows(resumed / "smoke/version_0/metrics.csv")
+    earlier = _rows_text(before_test)
+    assert [{k: r[k] for k in earlier[0]} for r in rows[:-1]] == earlier  # the fit's rows, and one more
+    assert rows[-1]["test/loss"] and not any(r["test/loss"] for r in rows[:-1])
+
+
+def test_ckpt_path_last_resumes_the_newest_run_in_its_folder(tmp_path, dataset_dir, capsys):
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, "--trainer.max_epochs", "1") == 0
+    capsys.readouterr()
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, "--ckpt_path", "last") == 0  # no version named
+    last = tmp_path / "smoke/version_0/checkpoints/last.ckpt"
+    assert f"resuming {last} (--trainer.logger.init_args.version 0)" in capsys.readouterr().out
+    assert not (tmp_path / "smoke/version_1").exists()  # not a fresh run in a new folder
+    assert read_checkpoint(last)["epoch"] == 1
+    assert sorted({r["epoch"] for r in _rows(tmp_path / "smoke/version_0/metrics.csv")}) == ["0", "1"]
+    # no run to resume: refused in one line, nothing written
+    empty = tmp_path / "elsewhere"
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, empty, *SHORT, "--ckpt_path", "last") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--ckpt_path last: no run folder under" in err[0] and not empty.exists()
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, *SHORT, "--trainer.logger.init_args.version", "5", "--ckpt_path", "last") == 2
+    assert "there is no last checkpoint in" in capsys.readouterr().err and not (tmp_path / "smoke/version_5").exists()
 
 
 def test_fit_prints_where_the_checkpoints_are_and_the_final_metrics(tmp_path, dataset_dir, capsys):

@@ -145,3 +145,28 @@ def test_bench_train_times_both_loops(dataset_dir):
 
     r = bench_train(str(dataset_dir), steps=2, warmup=1, repeats=1)
     assert r["lightning_s"] > 0 and r["plain_s"] > 0 and r["ratio"] == r["lightning_s"] / r["plain_s"]
+
+
+@pytest.mark.parametrize("flag,value", [("--trainer.logger.init_args.name", "../outside"), ("--trainer.logger.init_args.version", "a/b"),
+                                        ("--run_name", "runs/../../x"), ("--trainer.logger.init_args.version", "..")])
+def test_a_run_name_that_leaves_save_dir_is_one_line(tmp_path, dataset_dir, capsys, flag, value):
+    capsys.readouterr()
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path / "runs", flag, value) == 2
+    line = _one_error_line(capsys)
+    assert flag in line and "single folder name" in line
+    assert not any(tmp_path.rglob("*"))  # nothing written, inside save_dir or out of it
+
+
+@pytest.mark.parametrize("key,value", [("epoch", "1"), ("global_step", "12"), ("epoch", 1.5), ("global_step", -3)])
+def test_a_checkpoint_whose_progress_is_not_an_integer_is_refused(tmp_path, dataset_dir, smoke_ckpt, capsys, key, value):
+    from weaklfd.checkpoint import read_checkpoint
+
+    ckpt = torch.load(smoke_ckpt, weights_only=True)
+    ckpt[key] = value
+    bad = tmp_path / "bad.ckpt"
+    torch.save(ckpt, bad)
+    with pytest.raises(ValueError, match=f"its {key} is {value!r}, not a non-negative integer"):
+        read_checkpoint(bad)
+    capsys.readouterr()
+    assert fit(RECIPES / "smoke.yaml", dataset_dir, tmp_path, "--ckpt_path", str(bad)) == 2  # a resume
+    assert f"its {key} is" in _one_error_line(capsys)

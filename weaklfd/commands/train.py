@@ -2,7 +2,9 @@
 
     weaklfd fit --config recipes/vae_weak.yaml
     lightning fit --config recipes/aae_weak.yaml --trainer.max_epochs 5
-    weaklfd fit --config recipes/vae_weak.yaml --ckpt_path last      # resume the last run exactly
+    weaklfd fit --config recipes/vae_weak.yaml --ckpt_path last      # resume the newest run exactly, in its folder
+    weaklfd test --config recipes/vae_weak.yaml --ckpt_path last     # test-split metrics of that run's last.ckpt
+    weaklfd predict --config recipes/vae_weak.yaml --ckpt_path CKPT  # reconstructions and codes: <run>/predictions.pt
     weaklfd fit --config recipes/vae_weak.yaml --trainer.logger TensorBoardLogger   # pip install "weaklfd[tensorboard]"
 
 Sizes that come from the data (concept groups, their latent axes, the trajectory shape, the task)
@@ -10,8 +12,10 @@ are linked from the DataModule into the model, so a recipe never writes them twi
 
 What the CLI adds to LightningCLI: the data folder is validated before the Trainer starts; every
 checkpoint is read once with ``weights_only=True`` (no pickled code runs, see weaklfd.checkpoint);
-one process at a time writes a run folder, and a resumed fit keeps the earlier metrics rows
-(weaklfd.run_folder); a rich progress bar with the loss unless ``--trainer.enable_progress_bar
+one process at a time writes a run folder, and a resume (or a validate or test into a run's folder)
+keeps the earlier metrics rows (weaklfd.run_folder); ``--ckpt_path last`` without a logger version
+resumes the newest run of the recipe that has a last.ckpt, and refuses when there is none; a run name
+or version that is not one folder name is refused; predict writes ``predictions.pt`` into its run folder; a rich progress bar with the loss unless ``--trainer.enable_progress_bar
 false``; and a closing summary of where the checkpoints are and the final metrics.
 """
 
@@ -20,6 +24,8 @@ from __future__ import annotations
 import io
 import logging
 import math
+import os
+import re
 import sys
 import warnings
 from collections.abc import Sequence
@@ -44,9 +50,11 @@ from weaklfd.errors import CheckpointError, WeakLFDError
 from weaklfd.model.upgrade import is_flat, upgrade_hparams, upgrade_state
 from weaklfd.module import WeakLabelModule
 from weaklfd.progress import LossProgressBar
-from weaklfd.run_folder import MetricsHistory, run_folder_lock
+from weaklfd.run_folder import MetricsHistory, RunFolderError, run_folder_lock
 
 SPECIAL_CKPT = ("last", "best", "hpc", "registry")
+LAST_FILE = "last.ckpt"  # the recipes' every-epoch ModelCheckpoint (filename: last)
+PREDICTIONS_FILE = "predictions.pt"  # weaklfd predict's output, in the run folder
 _OLD_RESUME = ("checkpoint {path} was written before weaklfd split the network from its loss terms: it loads for "
                "validate, test, generate, evaluate and export, but a fit cannot resume from it; start the fit afresh")
 DEFAULT_LOG_NAME = "lightning_logs"  # CSVLogger's and TensorBoardLogger's default name
@@ -98,18 +106,34 @@ class WeakLFDCLI(LightningCLI):
         for name in ("group_sizes", "group_axes", "trajectory_shape"):
             parser.link_arguments(f"data.{name}", f"model.{name}", apply_on="instantiate")
 
-    def before_instantiate_classes(self) -> None:
+    def _settle_run_folder(self) -> None:
+        """The run folder's name from ``run_name``, checked, and ``--ckpt_path last`` resolved to a run."""
+        subcommand = self.config.get("subcommand")
+        config = self.config.get(subcommand or "", self.config)
+        init_args = _logger_args(config)
         # recipes share one trainer file (recipes/shared/trainer.yaml) and name their run folder
         # with run_name; a name given to the logger itself (--trainer.logger.init_args.name) wins
-        config = self.config.get(self.config.get("subcommand") or "", self.config)
-        name, logger = config.get("run_name"), config.get("trainer", {}).get("logger")
-        init_args = logger.get("init_args") if isinstance(logger, Namespace) else None
-        if name and isinstance(init_args, Namespace) and init_args.get("name", DEFAULT_LOG_NAME) in (None, DEFAULT_LOG_NAME):
+        name = config.get("run_name")
+        if name and init_args is not None and init_args.get("name", DEFAULT_LOG_NAME) in (None, DEFAULT_LOG_NAME):
             init_args.name = name
+        check_folder_name(name, "--run_name")
+        for key in ("name", "version") if init_args is not None else ():
+            check_folder_name(init_args.get(key), f"--trainer.logger.init_args.{key}")
+        if config.get("ckpt_path") == "last" and init_args is not None and init_args.get("version") is None and not _fixed_dirpath(config):
+            save_dir, name = init_args.get("save_dir") or ".", init_args.get("name", DEFAULT_LOG_NAME)
+            run = latest_run(Path(save_dir) / name if name else Path(save_dir))
+            last = run / "checkpoints" / LAST_FILE
+            if subcommand == "fit":  # resumed in its own folder, so its metrics history goes on there
+                init_args.version = _version(run.name)
+                print(f"resuming {last} (--trainer.logger.init_args.version {init_args.version})")
+            else:  # evaluated from that file; the logs go to a new folder as for any checkpoint
+                config.ckpt_path = str(last)
+                print(f"{subcommand}: {last} (the newest run's last checkpoint)")
 
     def _parse_ckpt_path(self) -> None:
         # LightningCLI's own version loads the file a second time; here it is read (and checked)
         # once, and hyper-parameters that do not parse are one CheckpointError line
+        self._settle_run_folder()
         subcommand = self.config.get("subcommand")
         config = self.config.get(subcommand or "", {})
         path = config.get("ckpt_path") if config else None
@@ -152,12 +176,15 @@ class WeakLFDCLI(LightningCLI):
     def _run_subcommand(self, subcommand: str) -> None:
         if self.config[subcommand].get("ckpt_path") == "last":  # check it before anything is written
             last = _last_checkpoint(self.trainer)
-            if last is not None:
-                read_checkpoint(last, task=getattr(self.datamodule, "hparams", {}).get("task"))
+            if last is None:  # Lightning would warn and start afresh
+                where = Path(self.trainer.log_dir or self.trainer.default_root_dir) / "checkpoints"
+                raise RunFolderError(f"--ckpt_path last: there is no last checkpoint in {where}; drop --ckpt_path last to start afresh")
+            read_checkpoint(last, task=getattr(self.datamodule, "hparams", {}).get("task"))
         with ExitStack() as stack:
             log_dir = self.trainer.log_dir  # None under fast_dev_run (a dummy logger writes nothing)
             if log_dir is not None and (self.trainer.loggers or subcommand == "fit"):
-                if not Path(log_dir).exists():  # only our .lock will be in it: not "a folder with old logs"
+                kept = subcommand != "fit" or self.config[subcommand].get("ckpt_path")  # MetricsHistory keeps the rows
+                if kept or not Path(log_dir).exists():  # else only our .lock will be in it: not "a folder with old logs"
                     stack.enter_context(warnings.catch_warnings())
                     warnings.filterwarnings("ignore", message="Experiment logs directory .* exists and is not empty")
                 stack.enter_context(run_folder_lock(log_dir))
@@ -170,8 +197,72 @@ class WeakLFDCLI(LightningCLI):
             except BaseException:
                 history.restore_lost()
                 raise
+            # a fit carries its earlier rows itself (MetricsHistory.on_train_start); validate, test and predict
+            # into a run folder add their rows after the fit's
+            history.keep_history(merge=subcommand != "fit")
+            if subcommand == "predict":
+                written = write_predictions(self.trainer)
         if subcommand == "fit":
             _report_fit(self.trainer)
+        if subcommand == "predict":
+            print(written)
+
+
+def check_folder_name(value, flag: str) -> None:
+    """A run's name or version is one folder name: ``..`` or a path separator would write outside save_dir."""
+    if isinstance(value, str) and (".." in value or "/" in value or "\\" in value or os.sep in value):
+        raise RunFolderError(f"{flag} {value!r} must be a single folder name (no '..', no path separator)")
+
+
+def latest_run(root: Path) -> Path:
+    """The newest run folder under ``root`` (``save_dir/<name>``) with a ``checkpoints/last.ckpt``: the highest
+    ``version_N``, else (folders named otherwise, such as reproduce's ``seed_0``) the most recently written."""
+    runs = [d for d in (root.iterdir() if root.is_dir() else []) if (d / "checkpoints" / LAST_FILE).is_file()]
+    if not runs:
+        raise RunFolderError(f"--ckpt_path last: no run folder under {root} has checkpoints/{LAST_FILE}; "
+                             "drop --ckpt_path last to start afresh, or name a checkpoint file")
+
+    def newest(d: Path) -> tuple:
+        version = _version(d.name)
+        return (1, version) if isinstance(version, int) else (0, (d / "checkpoints" / LAST_FILE).stat().st_mtime)
+
+    return max(runs, key=newest)
+
+
+def _version(folder: str) -> int | str:
+    """The logger's ``version`` that names ``folder``: N for ``version_N``, else the name itself."""
+    match = re.fullmatch(r"version_(\d+)", folder)
+    return int(match.group(1)) if match else folder
+
+
+def _logger_args(config: Namespace) -> Namespace | None:
+    logger = config.get("trainer", {}).get("logger")
+    init_args = logger.get("init_args") if isinstance(logger, Namespace) else None
+    return init_args if isinstance(init_args, Namespace) else None
+
+
+def _fixed_dirpath(config: Namespace) -> bool:
+    """A checkpoint callback writes to a folder of its own: Lightning finds last.ckpt there, whatever the version."""
+    callbacks = config.get("trainer", {}).get("callbacks") or []
+    callbacks = callbacks if isinstance(callbacks, list) else [callbacks]
+    return any(isinstance(cb, Namespace) and (cb.get("init_args") or {}).get("dirpath") for cb in callbacks)
+
+
+def write_predictions(trainer: Trainer) -> str:
+    """``predictions.pt`` in the run folder: each of ``predict_step``'s values over the whole predict split,
+    concatenated along the batch; returns the line to print."""
+    batches = trainer.predict_loop.predictions or []
+    if batches and isinstance(batches[0], list):  # several dataloaders: one list each
+        batches = [b for loader in batches for b in loader]
+    if not batches:
+        return "predictions: none (the predict split is empty)"
+    out = {k: torch.cat([b[k] for b in batches]) for k in batches[0]}
+    path = Path(trainer.log_dir or trainer.default_root_dir) / PREDICTIONS_FILE
+    buffer = io.BytesIO()
+    torch.save(out, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+    shapes = ", ".join(f"{k} {tuple(v.shape)}" for k, v in out.items())
+    return f"predictions: {path} ({len(next(iter(out.values())))} samples; {shapes})"
 
 
 def _last_checkpoint(trainer: Trainer) -> str | None:

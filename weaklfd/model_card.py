@@ -53,6 +53,10 @@ VARIANT_TEXT = {
 }
 
 
+SECTIONS = ("model", "data", "environment", "single", "single_by_sampler", "composition", "composition_by_sampler",
+            "scene_following", "disentanglement", "units")
+
+
 class CardError(WeakLFDError, ValueError):
     """A metrics.json that cannot be read, or that was measured on another model."""
 
@@ -72,6 +76,13 @@ def load_metrics(path: str | Path) -> dict:
         raise CardError(f"{path} is not strict JSON: {' '.join(str(err).split())[:160]}") from None
     if not isinstance(metrics, dict) or not isinstance(metrics.get("task"), str):
         raise CardError(f"{path} is not a weaklfd metrics.json (no task; write one with `weaklfd evaluate --out DIR`)")
+    for key in SECTIONS:  # a part that is not an object is not what `weaklfd evaluate` writes
+        if key in metrics and not isinstance(metrics[key], dict):
+            raise CardError(f"{path}: {key!r} is a {type(metrics[key]).__name__}, expected an object as `weaklfd evaluate` writes it")
+    for key in ("single", "composition"):
+        bad = [name for name, entry in _section(metrics, key).items() if not isinstance(entry, dict)]
+        if bad:
+            raise CardError(f"{path}: {key}[{bad[0]!r}] is not an object with acc_mean and acc_std")
     return metrics
 
 

@@ -30,6 +30,7 @@ import json
 import os
 import re
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -583,6 +584,7 @@ def export_checkpoint(
     check_num: int = 20,
     min_agreement: float = 0.99,
     overwrite: bool = False,
+    finish: Callable[[Path], Any] | None = None,
 ) -> dict:
     """Export a Lightning checkpoint as safetensors + JSON (``weaklfd export``).
 
@@ -597,7 +599,9 @@ def export_checkpoint(
         data: a dataset folder: its test scenes are copied to ``examples/`` and used for the check.
         check_num: trajectories per scene and label in the float16 check.
         min_agreement: least fraction of equal heuristic labels a float16 export must reach.
-        overwrite: replace an existing ``out_dir``.
+        overwrite: replace an existing ``out_dir`` (only an export folder holding nothing else).
+        finish: called with the staging folder once the export is written and loads, before it replaces
+            anything (``weaklfd export`` writes the model card there); what it raises leaves ``out_dir`` as it was.
 
     Returns:
         ``path``, ``bytes`` (weights file size), ``dtype`` and, for float16, ``check``.
@@ -621,6 +625,8 @@ def export_checkpoint(
     try:
         with staged_folder(out_dir, lambda target: _check_export_target(target, overwrite)) as stage:
             result = _write_export(model, stage, dtype, recipe, scenes, check_num, min_agreement)
+            if finish is not None:
+                result["finish"] = finish(stage)
     except OSError as err:  # a full disk, a read-only folder: nothing is left behind (staged_folder)
         raise PretrainedError(f"cannot write the export {out_dir}: {err.strerror or _one_line(err)}") from None
     result["path"] = out_dir

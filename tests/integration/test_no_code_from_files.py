@@ -13,6 +13,9 @@ from conftest import RECIPES
 from weaklfd.cli import main
 
 HELPER = "helper_reg_module_that_must_not_run"
+# modules whose import does something: this prints the Zen of Python, antigravity opens a web browser, the helper
+# (planted beside the working directory) writes a file
+NAMED = ("this", "antigravity", HELPER)
 
 
 @pytest.fixture
@@ -22,9 +25,10 @@ def planted(tmp_path, monkeypatch):
     (tmp_path / f"{HELPER}.py").write_text(f"open({str(marker)!r}, 'w').write('imported')\nclass Reg: pass\n")
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
-    sys.modules.pop("this", None)
+    for name in NAMED:
+        sys.modules.pop(name, None)
     yield marker
-    assert "this" not in sys.modules and HELPER not in sys.modules
+    assert not [name for name in NAMED if name in sys.modules]
 
 
 def _tampered(smoke_ckpt, tmp_path, edit):
@@ -35,7 +39,7 @@ def _tampered(smoke_ckpt, tmp_path, edit):
     return path
 
 
-@pytest.mark.parametrize("module", ["this", HELPER])
+@pytest.mark.parametrize("module", NAMED)
 def test_a_checkpoint_naming_a_module_never_imports_it(module, smoke_ckpt, dataset_dir, tmp_path, planted, capsys):
     def regularizer(hp):
         hp["network"]["regularizer"] = {"class_path": f"{module}.Reg", "init_args": {}}
@@ -66,7 +70,7 @@ def test_an_export_naming_a_module_never_imports_it(smoke_ckpt, tmp_path, plante
 
     assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(tmp_path / "e")]) == 0
     config = json.loads((tmp_path / "e" / "config.json").read_text())
-    for module in ("this", HELPER):
+    for module in NAMED:
         config["model"]["regularizer"] = {"class_path": f"{module}.Reg", "init_args": {}}
         (tmp_path / "e" / "config.json").write_text(json.dumps(config))
         with pytest.raises(PretrainedError, match=f"unknown regularizer '{module}.Reg'"):

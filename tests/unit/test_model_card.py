@@ -306,4 +306,9 @@ def test_export_writes_the_card_of_the_model_it_exports(smoke_ckpt, dataset_dir,
     gone = tmp_path / "refused"
     assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(gone), "--check-num", "1", "--metrics", str(_write(tmp_path, metrics, "p.json"))]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "metrics.json is for pouring" in err[0] and "nothing exported" in err[0] and not gone.exists()
+    assert len(err) == 1 and "metrics.json is for pouring" in err[0] and not gone.exists()
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}  # a refused card keeps an existing export
+    assert main(["export", "--ckpt", str(smoke_ckpt), "--out", str(out), "--check-num", "1", "--overwrite",
+                 "--metrics", str(tmp_path / "p.json")]) == 2
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name or ".old-" in p.name]

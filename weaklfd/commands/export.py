@@ -13,54 +13,46 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from rich.console import Console
+from weaklfd.console import cli_console
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("export", help="export a checkpoint as model.safetensors + config.json (from_pretrained loads it)")
     p.add_argument("--ckpt", required=True, type=Path, help="a weaklfd checkpoint (.ckpt)")
     p.add_argument("--out", required=True, type=Path, help="the export folder to create")
-    p.add_argument("--dtype", choices=("float32", "float16"), default="float32", help="weights dtype (float16: half the size, checked)")
+    p.add_argument("--dtype", choices=("float32", "float16"), default="float32", help="weights dtype (default float32; float16: half the size, checked)")
     p.add_argument("--data", type=Path, default=None, help="dataset folder: its test scenes go to examples/ and into the float16 check")
-    p.add_argument("--check-num", type=int, default=20, help="float16 check: trajectories per test scene and label (default 20)")
-    p.add_argument("--min-agreement", type=float, default=0.99, help="float16 check: least share of equal heuristic labels (default 0.99)")
+    p.add_argument("--check-num", default=20, help="float16 check: trajectories per test scene and label, 1 .. 1000 (default 20)")
+    p.add_argument("--min-agreement", default=0.99, help="float16 check: least share of equal heuristic labels, 0 .. 1 (default 0.99)")
     p.add_argument("--metrics", type=Path, default=None, help="metrics.json of `weaklfd evaluate --out DIR` for the card (default: nothing measured)")
-    p.add_argument("--dataset-id", default="weak-label-lfd", help="the dataset's Hub id (user/weak-label-lfd) for the card's metadata")
+    p.add_argument("--dataset-id", default="weak-label-lfd", help="the dataset's Hub id (user/weak-label-lfd) for the card's metadata (default weak-label-lfd)")
     p.add_argument("--load-id", default=None, help="what the card tells users to load: a Hub repo id or a plain path (default: the --out folder)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing export folder")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    import shutil
-
-    from weaklfd.errors import WeakLFDError
     from weaklfd.model_card import check_load_id, default_load_id, load_metrics, write_card
     from weaklfd.pretrained import export_checkpoint
     from weaklfd.publish import CARD_FILE
 
-    if args.check_num < 1:
-        raise WeakLFDError(f"--check-num must be at least 1, got {args.check_num}")
     if args.metrics is not None:
         load_metrics(args.metrics)  # a broken metrics.json is refused before anything is exported
-    if args.load_id is not None:  # what the card will paste, checked before the export is made
-        check_load_id(args.load_id)
-    else:
-        default_load_id(args.out)
-    result = export_checkpoint(args.ckpt, args.out, args.dtype, args.data, args.check_num, args.min_agreement, args.overwrite)
-    try:  # the card of what was just exported (atomic: README.md appears whole); without it there is no export
-        # --data is the scenes' folder here: used for the card's effort model only if it is the training data
-        card = write_card(result["path"], args.metrics, result["path"] / CARD_FILE, args.dataset_id, args.load_id, args.data, strict_data=False)
-    except WeakLFDError as err:
-        shutil.rmtree(result["path"], ignore_errors=True)
-        raise type(err)(f"{err} (nothing exported to {args.out})") from None
-    except BaseException:
-        shutil.rmtree(result["path"], ignore_errors=True)
-        raise
-    console = Console()
+    load_id = check_load_id(args.load_id) if args.load_id is not None else default_load_id(args.out)
+
+    def card(stage: Path) -> Path:
+        """The card of what was just exported, written into the staging folder: no export without its card, and a
+        refused card leaves an existing export as it was. --data is the scenes' folder here: used for the card's
+        effort model only if it is the training data."""
+        return write_card(stage, args.metrics, stage / CARD_FILE, args.dataset_id, load_id, args.data, strict_data=False)
+
+    result = export_checkpoint(args.ckpt, args.out, args.dtype, args.data, args.check_num, args.min_agreement, args.overwrite,
+                               finish=card)
+    console = cli_console()
     console.print(f"exported {args.ckpt} to {result['path']}: model.safetensors {result['bytes'] / 1e6:.2f} MB ({result['dtype']}), "
                   f"folder {result['total_bytes'] / 1e6:.2f} MB")
-    console.print(f"wrote the model card {card}" + ("" if args.metrics is not None else " (nothing measured: give --metrics to fill its tables)"))
+    console.print(f"wrote the model card {result['path'] / CARD_FILE}"
+                  + ("" if args.metrics is not None else " (nothing measured: give --metrics to fill its tables)"))
     check = result.get("check")
     if check:
         console.print(f"float16 check: the same heuristic label as the checkpoint in {check['agreement']:.4f} of "

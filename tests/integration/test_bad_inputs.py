@@ -606,6 +606,13 @@ MORE = {
     "fit-stats-zero-range": (lambda c: c.fit(data=c.edit_stats(_flat_stats)), "zero range"),
     "fit-data-files-up": (lambda c: c.fit(data=c.edit_card(_card_path("../outside/*.parquet"))), "must be a relative path inside"),
     "fit-ckpt-dev-zero": (lambda c: c.fit("--ckpt_path", "/dev/zero"), "is not a regular file"),
+    "fit-devices-1000": (lambda c: c.fit("--trainer.devices", "1000"), "--trainer.devices 1000 is more than weaklfd runs (64)"),
+    "fit-num-nodes-100": (lambda c: c.fit("--trainer.num_nodes", "100"), "--trainer.num_nodes 100 is more than"),
+    "fit-run-name-up": (lambda c: c.fit("--run_name", "../../elsewhere"), "must be a single folder name"),
+    "fit-logger-version-up": (lambda c: c.fit("--trainer.logger.init_args.version", "../x"), "must be a single folder name"),
+    "fit-ckpt-epoch-text": (lambda c: c.fit("--ckpt_path", str(c.tampered_ckpt(lambda k: k.update(epoch="three")))), "epoch"),
+    "fit-ckpt-last-no-run": (lambda c: c.fit("--ckpt_path", "last"), "--ckpt_path last"),
+    "generate-ckpt-epoch-text": (lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k.update(global_step=-5))), "global_step"),
 }
 CASES.update(MORE)
 

@@ -45,6 +45,7 @@ from lightning.pytorch.cli import LightningArgumentParser, LightningCLI
 from datamodules import WeakLabelDataModule
 from weaklfd.atomic import atomic_write_bytes
 from weaklfd.checkpoint import read_checkpoint
+from weaklfd.limits import MAX_DEVICES, LimitError
 from weaklfd.commands import LIGHTNING_VERBS as VERBS
 from weaklfd.errors import CheckpointError, WeakLFDError
 from weaklfd.model.upgrade import is_flat, upgrade_hparams, upgrade_state
@@ -117,6 +118,7 @@ class WeakLFDCLI(LightningCLI):
         if name and init_args is not None and init_args.get("name", DEFAULT_LOG_NAME) in (None, DEFAULT_LOG_NAME):
             init_args.name = name
         check_folder_name(name, "--run_name")
+        check_devices(config.get("trainer"))
         for key in ("name", "version") if init_args is not None else ():
             check_folder_name(init_args.get(key), f"--trainer.logger.init_args.{key}")
         if config.get("ckpt_path") == "last" and init_args is not None and init_args.get("version") is None and not _fixed_dirpath(config):
@@ -212,6 +214,18 @@ def check_folder_name(value, flag: str) -> None:
     """A run's name or version is one folder name: ``..`` or a path separator would write outside save_dir."""
     if isinstance(value, str) and (".." in value or "/" in value or "\\" in value or os.sep in value):
         raise RunFolderError(f"{flag} {value!r} must be a single folder name (no '..', no path separator)")
+
+
+def check_devices(trainer: Namespace | None) -> None:
+    """``--trainer.devices`` and ``--trainer.num_nodes`` within :data:`weaklfd.limits.MAX_DEVICES` (each device of a
+    CPU fit is a process with its own copy of the data: a typo such as 1000 would exhaust the memory)."""
+    for key in ("devices", "num_nodes"):
+        value = trainer.get(key) if isinstance(trainer, Namespace) else None
+        count = len(value) if isinstance(value, (list, tuple)) else value
+        if isinstance(count, str) and count.strip().lstrip("-").isdigit():
+            count = int(count)
+        if isinstance(count, int) and not isinstance(count, bool) and count > MAX_DEVICES:
+            raise LimitError(f"--trainer.{key} {count} is more than weaklfd runs ({MAX_DEVICES})")
 
 
 def latest_run(root: Path) -> Path:

@@ -16,7 +16,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--model", required=True, type=Path, help="an export folder (weaklfd export)")
     p.add_argument("--metrics", required=True, type=Path, help="metrics.json of `weaklfd evaluate --out DIR`")
     p.add_argument("--out", required=True, type=Path, help="the card to write, e.g. model_cards/dabbing-vae_weak.md or DIR/README.md")
-    p.add_argument("--dataset-id", default="weak-label-lfd", help="the dataset's Hub id (user/weak-label-lfd) for the metadata")
+    p.add_argument("--dataset-id", default="weak-label-lfd", help="the dataset's Hub id (user/weak-label-lfd) for the metadata (default weak-label-lfd)")
     p.add_argument("--load-id", default=None, help="what the card tells users to load: a Hub repo id or a plain path (default: the --model folder)")
     p.add_argument("--data", type=Path, default=None, help="the training data's folder, whose robot.json says how its efforts were simulated "
                    "(default: the folder the export records, if it is here unchanged)")

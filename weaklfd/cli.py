@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 
 from weaklfd.commands import LIGHTNING_VERBS, bench, card, data, demo, evaluate, export, generate, publish, reproduce
-from weaklfd.errors import WeakLFDError
+from weaklfd.errors import WeakLFDError, blank_secrets
 from weaklfd.threads import configure as configure_threads
 
 PROG = "weaklfd"
@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _one_line(err: BaseException) -> str:
-    return " ".join(str(err).split()) or type(err).__name__
+    return blank_secrets(" ".join(str(err).split())) or type(err).__name__  # no token, whatever a server echoed
 
 
 def main(argv: Sequence[str] | None = None) -> int:

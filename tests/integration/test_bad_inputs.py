@@ -612,6 +612,12 @@ MORE = {
     "fit-logger-version-up": (lambda c: c.fit("--trainer.logger.init_args.version", "../x"), "must be a single folder name"),
     "fit-ckpt-epoch-text": (lambda c: c.fit("--ckpt_path", str(c.tampered_ckpt(lambda k: k.update(epoch="three")))), "epoch"),
     "fit-ckpt-last-no-run": (lambda c: c.fit("--ckpt_path", "last"), "--ckpt_path last"),
+    # reproduce: counts checked before anything trains
+    "reproduce-num-huge": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--num", "1000000"], "--num must be an integer from 1 to 10000"),
+    "reproduce-epochs-zero": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--epochs", "0"], "--epochs must be"),
+    "reproduce-seed-negative": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--seeds", "0", "-1"], "--seeds must be"),
+    "reproduce-jobs-huge": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--jobs", "1000"], "--jobs must be an integer from 1 to 64"),
+    "reproduce-unknown-variant": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--variants", "vae", "beta_vae"], "invalid choice"),
     "generate-ckpt-epoch-text": (lambda c: c.generate(ckpt=c.tampered_ckpt(lambda k: k.update(global_step=-5))), "global_step"),
 }
 CASES.update(MORE)

@@ -445,7 +445,10 @@ def bench_load(
         for work in WORKS:
             med = {c: {t: statistics.median(p["runs"][work][c][t] for p in probes) for t in ("wall_s", "cpu_s")}
                    for c in ("alone", "beside")}
-            summary[work] = {**med, "ratio": med["beside"]["wall_s"] / med["alone"]["wall_s"],
+            # each repeat's beside / alone: the two ran a minute apart, so other activity hit both alike
+            paired = [p["runs"][work]["beside"]["wall_s"] / p["runs"][work]["alone"]["wall_s"] for p in probes]
+            summary[work] = {**med, "ratio": med["beside"]["wall_s"] / med["alone"]["wall_s"], "ratios": paired,
+                             "ratio_of_repeats": statistics.median(paired),
                              "cpu_per_wall_alone": med["alone"]["cpu_s"] / med["alone"]["wall_s"]}
         result["modes"][mode] = summary
     return result

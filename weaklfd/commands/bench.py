@@ -203,7 +203,8 @@ def _load(args: argparse.Namespace) -> int:
             w = m[work]
             unit, scale = ("ms/step", 1000) if work == "fit" else ("s", 1)
             console.print(f"  {work:4s} alone {scale * w['alone']['wall_s']:8.2f} {unit}, beside {scale * w['beside']['wall_s']:8.2f} "
-                          f"{unit}: x{w['ratio']:.2f} (CPU/wall alone {w['cpu_per_wall_alone']:.2f})", highlight=False)
+                          f"{unit}: x{w['ratio']:.2f} (per repeat: {', '.join(f'{x:.2f}' for x in w['ratios'])}; "
+                          f"CPU/wall alone {w['cpu_per_wall_alone']:.2f})", highlight=False)
     if args.out:
         write_json(args.out, r)
         console.print(f"wrote {args.out}", highlight=False)

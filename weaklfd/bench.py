@@ -30,6 +30,7 @@ from torch.profiler import ProfilerActivity, profile
 from datamodules import WeakLabelDataModule
 from datamodules.build import build_dataset
 from weaklfd.callbacks import LabelGaussianCallback
+from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import held_out_scenes, load_demos, make_labeler, single_label_scores
 from weaklfd.module import WeakLabelModule
 from weaklfd.pretrained import load_model
@@ -324,7 +325,7 @@ def schema_steps(module) -> int:
 
 # the neighbour: another program's 2-thread torch matmul loop, with torch's and OpenMP's defaults
 LOAD_SCRIPT = """
-import sys, torch
+import torch
 torch.set_num_threads({threads})
 a = torch.randn(512, 512)
 a @ a
@@ -334,6 +335,10 @@ while True:
 """
 MODES = ("weaklfd", "default")  # the project's thread policy; torch's and OpenMP's own (OMP_WAIT_POLICY unset)
 WORKS = ("fit", "eval")
+
+
+class BenchError(WeakLFDError, RuntimeError):
+    """A benchmark's input is missing, or one of its child processes failed."""
 
 
 def _untuned_env(environ=None) -> dict[str, str]:
@@ -364,7 +369,7 @@ class _Load:
                                         env=_untuned_env(), stdout=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
         if self.process.stdout.readline().strip() != "ready":
             self.__exit__()
-            raise RuntimeError("the CPU load process did not start")
+            raise BenchError("the CPU load process did not start")
         return self
 
     def __exit__(self, *exc):
@@ -384,8 +389,6 @@ def load_probe(data: str, recipe: str, steps: int, warmup: int, num: int, load_t
     ``{work: {"alone"|"beside": {"wall_s", "cpu_s"}}}`` for ``fit`` (seconds per Lightning fit step of
     the recipe's model, after ``warmup`` steps) and ``eval`` (seconds of the single-label protocol with
     ``num`` samples per scene and label); each alone, then beside a ``load_threads``-thread matmul loop."""
-    import torch
-
     model = dict((yaml.safe_load(Path(recipe).read_text(encoding="utf-8")) or {}).get("model") or {})
     base, dm = _module_and_loader(data, "dabbing", warmup + steps, **model)
     network, labeler, scenes = _protocol(data, fresh=(copy.deepcopy(base), dm))
@@ -411,7 +414,8 @@ def _child(mode: str, args: dict, threads: int | None) -> dict:
               f"from weaklfd.bench import load_probe\nprint(json.dumps(load_probe(**{args!r})))\n")
     done = subprocess.run([sys.executable, "-c", script], env=mode_env(mode, threads), capture_output=True, text=True)
     if done.returncode != 0:
-        raise RuntimeError(f"the {mode} probe failed: {done.stderr.strip().splitlines()[-1:]}")
+        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise BenchError(f"the {mode} probe failed (exit {done.returncode}): {last}")
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -428,6 +432,8 @@ def bench_load(
     other activity on the machine hits every case alike. ``cpu_per_wall`` alone shows the OpenMP
     threads' spinning: above 1 the pool's idle threads burn a core between kernels.
     """
+    if not Path(recipe).is_file():
+        raise BenchError(f"no recipe at {recipe} (run from the repository root or pass --recipe)")
     args = {"data": data, "recipe": recipe, "steps": steps, "warmup": warmup, "num": num, "load_threads": load_threads}
     runs = {m: [] for m in modes}
     for k in range(repeats):

@@ -111,3 +111,11 @@ def test_bench_load_end_to_end(dataset_dir, tmp_path):
     assert r["modes"]["default"]["wait_policy"] is None
     for mode in r["modes"].values():
         assert mode["fit"]["ratio"] > 0 and mode["eval"]["ratio"] > 0
+
+
+def test_bench_load_without_its_recipe_is_one_line(tmp_path, capsys):
+    from weaklfd.cli import main
+
+    assert main(["bench", "load", "--recipe", str(tmp_path / "none.yaml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"weaklfd: error: no recipe at {tmp_path / 'none.yaml'} (run from the repository root or pass --recipe)"]

@@ -83,7 +83,7 @@ def test_evaluation_is_reproducible(metrics, smoke_ckpt, dataset_dir):
     assert again["single"] == m["single"] and again["composition"] == m["composition"]
 
 
-BAD_SETTINGS = [("--num", v, "--num must be a positive integer") for v in ("0", "-3", "abc", "1.5")]
+BAD_SETTINGS = [("--num", v, "--num must be an integer from 1 to 10000") for v in ("0", "-3", "abc", "1.5", "10001")]
 BAD_SETTINGS += [(flag, v, f"{flag} must be a") for flag in ("--spread", "--emphasis") for v in ("-1", "abc", "nan")]
 
 

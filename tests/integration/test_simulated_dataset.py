@@ -229,7 +229,7 @@ def test_more_or_fewer_train_demonstrations_keep_the_test_split(dataset_dir):
     new_scenes = set(more["train"]["scene_id"][100:])
     assert len(new_scenes) == 10 and not new_scenes & (set(paper["train"]["scene_id"]) | set(paper["test"]["scene_id"]))
     assert sorted(more["train"]["label"][100:]) == list(range(10))
-    with pytest.raises(ValueError, match="positive integer"):
+    with pytest.raises(ValueError, match="must be an integer from 1 to 500"):
         simulate("dabbing", 0, demos_per_label=0)
 
 

@@ -443,6 +443,13 @@ def _pose(i, j, value):
     return edit
 
 
+def _card(ctx: Ctx, edit, *extra: str) -> list[str]:
+    metrics = json.loads((Path(__file__).resolve().parents[1] / "fixtures" / "metrics_dabbing.json").read_text())
+    path = ctx.tmp / "metrics.json"
+    path.write_text(json.dumps(edit(metrics)))
+    return ["card", "--model", str(ctx.export()), "--metrics", str(path), "--out", str(ctx.tmp / "card.md"), *extra]
+
+
 MORE = {
     # data build: counts and the user's folders
     "build-demos-per-label-huge": (lambda c: ["data", "build", "--out", str(c.tmp / "o"), "--demos-per-label", "100000"],
@@ -612,6 +619,14 @@ MORE = {
     "fit-logger-version-up": (lambda c: c.fit("--trainer.logger.init_args.version", "../x"), "must be a single folder name"),
     "fit-ckpt-epoch-text": (lambda c: c.fit("--ckpt_path", str(c.tampered_ckpt(lambda k: k.update(epoch="three")))), "epoch"),
     "fit-ckpt-last-no-run": (lambda c: c.fit("--ckpt_path", "last"), "--ckpt_path last"),
+    # card: metrics.json that is not what evaluate writes
+    "card-metrics-part-a-number": (lambda c: _card(c, lambda m: {**m, "single": 5}), "'single' is a int, expected an object"),
+    "card-metrics-label-a-list": (lambda c: _card(c, lambda m: {**m, "single": {"soft": [0.5]}}), "single['soft'] is not an object"),
+    "card-metrics-nan": (lambda c: _card(c, lambda m: {**m, "num": float("nan")}), "not strict JSON"),
+    "card-metrics-other-task": (lambda c: _card(c, lambda m: {**m, "task": "pouring"}), "metrics.json is for pouring"),
+    "card-load-id-code": (lambda c: _card(c, lambda m: m, "--load-id", 'x"); import os; ("'), "is neither a Hub repo id"),
+    "generate-export-v1-hparams-number": (
+        lambda c: c.generate(ckpt=c.edit_export(lambda j: {**j, "format_version": 1, "hyper_parameters": 5})), "are a int, not a mapping"),
     # reproduce: counts checked before anything trains
     "reproduce-num-huge": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--num", "1000000"], "--num must be an integer from 1 to 10000"),
     "reproduce-epochs-zero": (lambda c: ["reproduce", "--out", str(c.tmp / "s"), "--epochs", "0"], "--epochs must be"),

@@ -17,6 +17,7 @@ from safetensors.torch import load_file, save_file
 
 import weaklfd.pretrained as pretrained
 from weaklfd.cli import main
+from weaklfd.errors import WeakLFDError
 from weaklfd.pretrained import PretrainedError, WeakLabelModel, export_checkpoint, load_model, scene_images
 
 
@@ -325,3 +326,29 @@ def test_a_float16_export_keeps_a_standardised_image_code_s_encoder_float32(tmp_
     module.eval(), loaded.net.eval()
     a, b = module.generate(image, {2: 1}, 2, 0), loaded.net.generate(image, {2: 1}, 2, 0)
     assert torch.allclose(a["normalized"], b["normalized"], atol=0.05)
+
+
+def test_a_killed_export_s_staging_is_removed_by_the_next_and_no_user_file_is_replaced(smoke_ckpt, tmp_path):
+    out = tmp_path / "models" / "dabbing"
+    out.parent.mkdir(parents=True)
+    dead = 2**22 + 12345  # above the default pid_max: no process has it
+    stale = out.with_name(f"{out.name}.tmp-{dead}")
+    stale.mkdir()
+    (stale / "model.safetensors").write_bytes(b"half-written")
+    export_checkpoint(smoke_ckpt, out)
+    assert not stale.exists() and sorted(p.name for p in out.parent.iterdir()) == ["dabbing"]
+    (out / "thesis.tex").write_text("the user's")
+    with pytest.raises(PretrainedError, match="holds thesis.tex, which no export writes"):
+        export_checkpoint(smoke_ckpt, out, overwrite=True)
+    assert (out / "thesis.tex").read_text() == "the user's" and (out / "config.json").is_file()
+
+
+def test_generated_json_is_strict_or_refused(export32, scene):
+    import dataclasses
+
+    model = WeakLabelModel.from_pretrained(export32)
+    out = model.generate(scene, "press hard", num=2)
+    json.loads(out.to_json(), parse_constant=lambda name: pytest.fail(f"{name} in the JSON"))
+    broken = dataclasses.replace(out, positions=np.full_like(out.positions, np.nan))
+    with pytest.raises(WeakLFDError, match="hold NaN or inf; nothing is written"):
+        broken.to_json()

@@ -130,3 +130,12 @@ def test_hardly_is_refused_not_read_as_hard(text):
         parse_spec(text, DABBING)
     assert parse_spec("press firmly", DABBING) == {"force": "hard"}
     assert parse_spec("press gently", DABBING) == {"force": "soft"}
+
+
+@pytest.mark.parametrize("bad, match", [(5, "got a int"), (None, "got a NoneType"), (["press", "hard"], "got a list"),
+                                        ("press hard " * 100, "at most 1000 characters")])
+def test_a_specification_that_is_not_a_sentence_is_one_error(bad, match):
+    from weaklfd.api import parse_spec as api_parse_spec
+
+    with pytest.raises(SpecError, match=match):
+        api_parse_spec(bad)

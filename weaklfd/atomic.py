@@ -25,6 +25,8 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
+from weaklfd.errors import WeakLFDError
+
 
 def pid_alive(pid: int) -> bool:
     """Whether a process with this id exists (on this machine)."""
@@ -77,10 +79,15 @@ def clean_stale(path: str | Path) -> list[Path]:
 
 def _make_parents(finals: Sequence[Path]) -> list[Path]:
     """Create the missing folders of ``finals``; returns those created, deepest first."""
-    created = []
+    created: list[Path] = []
     for final in finals:
         missing = [p for p in [final.parent, *final.parent.parents] if not p.exists()]
-        final.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            final.parent.mkdir(parents=True, exist_ok=True)
+        except (FileExistsError, NotADirectoryError):
+            _remove_empty(sorted(created, key=lambda p: len(p.parts), reverse=True))
+            blocker = next((p for p in reversed([final.parent, *final.parent.parents]) if p.exists() and not p.is_dir()), final.parent)
+            raise WeakLFDError(f"cannot write {final}: {blocker} is a file, not a folder") from None
         created += [p for p in missing if p not in created]
     return sorted(created, key=lambda p: len(p.parts), reverse=True)
 
@@ -112,11 +119,16 @@ def atomic_files(paths: Sequence[str | Path]) -> Iterator[list[Path]]:
         for tmp in tmps:
             tmp.unlink(missing_ok=True)
         if not done:
-            for folder in created:
-                try:
-                    folder.rmdir()  # only if empty: another writer may have put something in it
-                except OSError:
-                    pass
+            _remove_empty(created)
+
+
+def _remove_empty(folders: Sequence[Path]) -> None:
+    """Remove ``folders`` (deepest first) that are still empty: another writer may have put something in one."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            pass
 
 
 @contextmanager

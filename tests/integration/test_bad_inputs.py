@@ -274,7 +274,7 @@ CASES = {
         lambda c: shutil.copy(c.data() / TRAIN, c.data() / "dabbing" / "stray.parquet") and _show(c), "unexpected parquet file"),
     "show-index-out-of-range": (lambda c: _show(c, "--index", "100000"), "out of range"),
     "show-unknown-split": (lambda c: _show(c, "--split", "validation"), "no split 'validation'"),
-    "show-out-under-a-file": (lambda c: _show(c, "--out", str(_write(c.tmp / "afile", b"x") / "demo.png")), "afile"),
+    "show-out-under-a-file": (lambda c: _show(c, "--out", str(_write(c.tmp / "afile", b"x") / "demo.png")), "afile is a file, not a folder"),
     # data import
     "import-missing-raw": (lambda c: ["data", "import", str(c.tmp / "raw"), "--task", "dabbing", "--out", str(c.tmp / "o")], "no such folder"),
     "import-jpeg-as-png": (

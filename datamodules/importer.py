@@ -134,7 +134,7 @@ def read_demo(folder: Path, index: int, schema: TaskSchema, locate_fn: LocateFn)
         raise DatasetError(f"{folder}: trajectory holds NaN or inf values")
     word = _text(folder / "label.txt")
     try:
-        group = schema.group_of(word)
+        schema.group_of(word)
     except ValueError as err:
         raise DatasetError(f"{folder / 'label.txt'}: {err}") from None
     split = _text(folder / "split.txt", "train")
@@ -145,22 +145,65 @@ def read_demo(folder: Path, index: int, schema: TaskSchema, locate_fn: LocateFn)
         scene_id = int(scene)
     except ValueError:
         raise DatasetError(f"{folder / 'scene.txt'}: {scene!r} is not an integer scene id") from None
+    return split, recording_row(index, scene_id, image, positions, efforts, word, schema, locate_fn, folder / "frame.png")
+
+
+def recording_row(
+    index: int, scene_id: int, image: np.ndarray, positions: np.ndarray, efforts: np.ndarray, word: str,
+    schema: TaskSchema, locate_fn: LocateFn, image_source: str | Path,
+) -> dict:
+    """One checked recording -> a row of the task's schema (objects segmented, padded, no simulator truth).
+
+    Args:
+        index: the ``demo_id``.
+        scene_id: the ``scene_id``.
+        image: (128, 128, 3) uint8 RGB first frame.
+        positions: (L, 7) rad, 1 <= L <= 240, finite.
+        efforts: (L, 7) N m.
+        word: a label of the task's vocabulary.
+        schema: the task's schema.
+        locate_fn: ``(image, colour) -> (u, v)`` object segmentation.
+        image_source: where the image came from, for the error when an object is not found.
+    """
     centres = []
     for name in schema.objects:
         try:
             centres.append(np.asarray(locate_fn(image, name.split("_")[0]), dtype=np.float32))
         except ValueError as err:
-            raise DatasetError(f"{folder / 'frame.png'}: cannot find the {name} ({err})") from None
+            raise DatasetError(f"{image_source}: cannot find the {name} ({err})") from None
     row = {
         "demo_id": index, "scene_id": scene_id, "image": image,
         "joint_positions": pad(positions), "joint_efforts": pad(efforts), "length": len(positions),
-        "group": schema.group_index(group.name), "label": schema.labels.index(word),
+        "group": schema.group_index(schema.group_of(word).name), "label": schema.labels.index(word),
         "object_px": np.stack(centres),
         SIM_PREFIX + "object_xyz": np.full((len(schema.objects), 3), np.nan, np.float32),
     }
     row.update({SIM_PREFIX + f.name: float("nan") for f in schema.factors})
     row.update({SIM_PREFIX + "label_" + g.name: -1 for g in schema.groups})
-    return split, row
+    return row
+
+
+def write_imported(
+    splits: dict[str, dict[str, list]], task: str, out: Path, overwrite: bool, meta: dict | None, where: str
+) -> Path:
+    """Validate the collected splits and write them as a dataset folder, atomically.
+
+    Args:
+        splits: ``train`` / ``test`` -> column name -> values (rows from :func:`recording_row`).
+        task: the config written.
+        out: the dataset folder to create.
+        overwrite: replace an existing ``out`` (only after the new folder is complete).
+        meta: the ``robot.json`` content, or None for no file.
+        where: names the recordings in validation errors.
+    """
+    schema = task_schema(task)
+    for split, columns in splits.items():
+        if columns["demo_id"]:
+            validate_columns(columns, schema, where=f"{where} ({split})")
+    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp:
+        write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
+        validate_dataset_dir(tmp)
+    return out
 
 
 def import_recordings(
@@ -204,14 +247,8 @@ def import_recordings(
             splits[split][name].append(value)
     if not splits["train"]["demo_id"]:
         raise DatasetError(f"{raw}: no train demonstrations (every split.txt says test)")
-    for split, columns in splits.items():
-        if columns["demo_id"]:
-            validate_columns(columns, schema, where=f"{raw} ({split})")
     try:
         meta = imported_metadata(raw)  # RAW_DIR/robot.json, optional
     except ValueError as err:
         raise DatasetError(str(err)) from None
-    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp:
-        write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
-        validate_dataset_dir(tmp)
-    return out
+    return write_imported(splits, task, out, overwrite, meta, str(raw))

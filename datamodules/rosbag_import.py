@@ -350,13 +350,13 @@ def recording_metadata(task: str, first: Recording, name: str, joint_topic: str)
 
 def _check_same_rig(first: Recording, other: Recording, first_name: str, where: str) -> None:
     """One ``robot.json`` describes every row: the camera and the head / torso must agree across bags."""
-    def differ(a, b, tol):
-        return (a is None) != (b is None) or (a is not None and np.abs(np.subtract(a, b)).max() > tol)
+    def text(v) -> str:
+        return "none" if v is None else ", ".join(f"{x:.4g}" for x in np.atleast_1d(v))
 
-    for what, a, b, tol in (("camera intrinsics", first.intrinsics, other.intrinsics, 0.5),
-                            ("head pan/tilt", first.head, other.head, 0.01), ("torso lift", first.torso, other.torso, 0.005)):
-        if differ(a, b, tol):
-            raise DatasetError(f"{where}: {what} {b} differ from recording {first_name}'s {a}; "
+    for what, a, b, tol in (("camera intrinsics (fx, fy, cx, cy)", first.intrinsics, other.intrinsics, 0.5),
+                            ("head pan, tilt", first.head, other.head, 0.01), ("torso lift", first.torso, other.torso, 0.005)):
+        if (a is None) != (b is None) or (a is not None and np.abs(np.subtract(a, b)).max() > tol):
+            raise DatasetError(f"{where}: {what} {text(b)} differ from recording {first_name}'s {text(a)}; "
                                "one dataset holds the recordings of one camera and head pose")
 
 

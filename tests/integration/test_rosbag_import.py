@@ -75,7 +75,7 @@ def joint_messages(demo, rate_hz: float = 10.0):
 
 
 def write_bag(path, ros, joints, image=None, compressed=False, k=None, image_topic=IMAGE_TOPIC, stamp_headers=True,
-              encoding="bgr8"):
+              encoding="bgr8", joint_topic="/joint_states", info_topic=INFO_TOPIC):
     """A ROS 1 ``.bag`` (ros=ROS1) or a ROS 2 bag folder (ros=ROS2) with joint_states, an image and camera_info."""
     writer = Writer1(path) if ros is ROS1 else Writer2(path, version=9)
     serialize = ros.serialize_ros1 if ros is ROS1 else ros.serialize_cdr
@@ -86,7 +86,7 @@ def write_bag(path, ros, joints, image=None, compressed=False, k=None, image_top
             writer.write(conns[topic], t_ns, serialize(msg, msgtype))
 
         conns: dict = {}
-        joint_conn = writer.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=ros)
+        joint_conn = writer.add_connection(joint_topic, "sensor_msgs/msg/JointState", typestore=ros)
         for t_ns, names, pos, eff, *stamp in joints:  # stamp: a header stamp other than the receive time
             msg = ros.types["sensor_msgs/msg/JointState"](
                 header=_header(ros, (stamp[0] if stamp else t_ns) if stamp_headers else 0), name=names, position=np.asarray(pos, np.float64),
@@ -113,7 +113,7 @@ def write_bag(path, ros, joints, image=None, compressed=False, k=None, image_top
                     fields.update(D=np.zeros(5), K=k.ravel(), R=np.eye(3).ravel(), P=p)
                 else:
                     fields.update(d=np.zeros(5), k=k.ravel(), r=np.eye(3).ravel(), p=p)
-                put(INFO_TOPIC, "sensor_msgs/msg/CameraInfo", ros.types["sensor_msgs/msg/CameraInfo"](**fields), t0, conns)
+                put(info_topic, "sensor_msgs/msg/CameraInfo", ros.types["sensor_msgs/msg/CameraInfo"](**fields), t0, conns)
 
 
 def widen(image, margin: int, seed: int = 0):
@@ -191,6 +191,24 @@ def test_compressed_image_without_camera_info_gets_the_default_camera(demos, tmp
     assert meta["camera"]["native"]["crop_xywh"] == [80, 0, 480, 480]
 
 
+def test_other_topics_are_named_and_a_named_camera_info_must_exist(demos, tmp_path):
+    bag = tmp_path / "bags" / "kinect1.bag"
+    bag.parent.mkdir()
+    write_bag(bag, ROS1, joint_messages(demos[4]), demos[4]["image"], k=K128, joint_topic="/robot/joint_states",
+              image_topic="/kinect_head/rgb/image_color", info_topic="/kinect_head/rgb/info")
+    labels = labels_csv(tmp_path / "labels.csv", [("kinect1", demos[4]["label"], "train")])
+    topics = dict(joint_topic="/robot/joint_states", image_topic="/kinect_head/rgb/image_color")
+    with pytest.raises(DatasetError, match=r"kinect1.bag: no sensor_msgs/msg/CameraInfo topic /kinect_head/rgb/camera_info$"):
+        import_rosbags(bag, "dabbing", labels, tmp_path / "out", **topics, camera_info_topic="/kinect_head/rgb/camera_info")
+    with pytest.raises(DatasetError, match=r"kinect1.bag: no sensor_msgs/msg/JointState topic /joint_states"):
+        import_rosbags(bag, "dabbing", labels, tmp_path / "out", image_topic=topics["image_topic"])
+    assert not (tmp_path / "out").exists()
+    out = import_rosbags(bag, "dabbing", labels, tmp_path / "out", **topics, camera_info_topic="/kinect_head/rgb/info")
+    meta = json.loads((out / "dabbing" / "robot.json").read_text())
+    assert meta["camera"]["fx"] == 150.0 and "/kinect_head/rgb/info" in meta["camera_source"]
+    np.testing.assert_array_equal(load(out)[0]["image"], demos[4]["image"])
+
+
 def test_imported_bags_train_with_the_smoke_recipe(demos, tmp_path):
     bags = tmp_path / "bags"
     bags.mkdir()
@@ -265,7 +283,7 @@ def _bad(case, demo, tmp_path):
         write_bag(bag, ROS1, joints, image, k=K128)
         write_bag(bag.parent / "zz.bag", ROS1, joints, image)  # no camera_info: the default camera
         labels.append(("zz", demo["label"], "train"))
-        expect = "zz.bag: camera intrinsics None differ from recording rec's"
+        expect = "zz.bag: camera intrinsics (fx, fy, cx, cy) none differ from recording rec's 150, 152, 60, 62"
     return bag.parent, labels_csv(tmp_path / "labels.csv", labels), expect
 
 

@@ -1,9 +1,12 @@
-"""``weaklfd data build|import|push|show``: parse the arguments, call the library, report.
+"""``weaklfd data build|import|export|push|show|agreement``: parse the arguments, call the library, report.
 
 Examples::
 
     weaklfd data build --out weak-label-lfd --seed 0            # both tasks, simulated
     weaklfd data import raw/ --task dabbing --out my-lfd        # real recordings (RAW_LAYOUT.md)
+    weaklfd data import bags/ --format rosbag --labels labels.csv --task dabbing --out my-lfd
+    weaklfd data export weak-label-lfd --format lerobot --task dabbing --out lerobot-dabbing
+    weaklfd data import lerobot-dabbing --format lerobot --task dabbing --out my-lfd
     weaklfd data push weak-label-lfd --repo-id me/weak-label-lfd
     weaklfd data show weak-label-lfd --task dabbing --index 0 --out demo.png
     weaklfd data agreement weak-label-lfd --task dabbing           # heuristics vs the demonstrators' intent
@@ -12,6 +15,7 @@ Examples::
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -82,13 +86,55 @@ def build(args: argparse.Namespace) -> int:
     return 0
 
 
+IMPORT_FORMATS = ("raw", "rosbag", "lerobot")  # the first is the default
+EXPORT_FORMATS = ("lerobot",)
+DEFAULT_JOINT_TOPIC = "/joint_states"
+
+
 def import_(args: argparse.Namespace) -> int:
-    """``data import``: package real recordings."""
-    from datamodules.importer import import_recordings
+    """``data import``: package recordings (raw folders, ROS bags or a LeRobot dataset)."""
+    start = time.perf_counter()
+    if args.format != "rosbag":
+        for flag, value, default in (("--joint-topic", args.joint_topic, DEFAULT_JOINT_TOPIC),
+                                     ("--image-topic", args.image_topic, None),
+                                     ("--camera-info-topic", args.camera_info_topic, None)):
+            if value != default:
+                raise DatasetError(f"{flag} is read with --format rosbag only, not --format {args.format}")
+    if args.format == "raw":
+        from datamodules.importer import import_recordings
+
+        if args.labels is not None:
+            raise DatasetError("--labels is read with --format rosbag or lerobot; raw recordings keep theirs in label.txt")
+        path = import_recordings(Path(args.raw_dir), args.task, args.out, overwrite=args.overwrite)
+    elif args.format == "lerobot":
+        from datamodules.lerobot import import_lerobot
+
+        path = import_lerobot(args.raw_dir, args.task, args.out, labels=args.labels, overwrite=args.overwrite)
+    else:
+        if args.labels is None:
+            raise DatasetError("--format rosbag needs --labels CSV (recording,label[,split]): a bag carries no weak label")
+        try:
+            from datamodules.rosbag_import import import_rosbags
+        except ImportError as err:
+            raise DatasetError(f"ROS bag import is not available in this installation ({err})") from None
+        path = import_rosbags(Path(args.raw_dir), args.task, args.labels, args.out, overwrite=args.overwrite,
+                              joint_topic=args.joint_topic, image_topic=args.image_topic,
+                              camera_info_topic=args.camera_info_topic)
+    _summary(path, time.perf_counter() - start, "imported")
+    return 0
+
+
+def export(args: argparse.Namespace) -> int:
+    """``data export``: write one task of a dataset folder in another format (LeRobot)."""
+    from datamodules.lerobot import export_lerobot
 
     start = time.perf_counter()
-    path = import_recordings(args.raw_dir, args.task, args.out, overwrite=args.overwrite)
-    _summary(path, time.perf_counter() - start, "imported")
+    path = export_lerobot(args.dir, args.out, task=args.task, overwrite=args.overwrite)
+    info = json.loads((path / "meta" / "info.json").read_text(encoding="utf-8"))
+    console = cli_console()
+    console.print(f"exported {args.dir} to {path} (LeRobot {info['codebase_version']}) in {time.perf_counter() - start:.1f} s")
+    console.print(f"{info['total_episodes']} episodes, {info['total_frames']} frames at {info['fps']} Hz; "
+                  f"splits {', '.join(f'{k} {v}' for k, v in info['splits'].items())}")
     return 0
 
 
@@ -184,12 +230,35 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                         "would) or balanced (an experiment: each label's demonstrations cover the other labels evenly)")
     p.set_defaults(run=build)
 
-    p = actions.add_parser("import", help="package real recordings (layout: datamodules/RAW_LAYOUT.md)")
-    p.add_argument("raw_dir", type=Path, metavar="RAW_DIR", help="folder of demonstration folders (frame.png, trajectory.csv or .npz, label.txt)")
+    p = actions.add_parser("import", help="package recordings: raw folders (datamodules/RAW_LAYOUT.md), ROS bags or a LeRobot dataset")
+    p.add_argument("raw_dir", metavar="SOURCE",
+                   help="raw: folder of demonstration folders (frame.png, trajectory.csv or .npz, label.txt); "
+                        "rosbag: the bag file(s) folder; lerobot: a LeRobot dataset folder or Hub dataset repo id")
     p.add_argument("--task", required=True, choices=tasks, help="the config the recordings are of; their labels must be its words")
     p.add_argument("--out", type=Path, required=True, help="dataset folder to create")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset folder (one weaklfd wrote) once the new one is complete")
+    p.add_argument("--format", choices=IMPORT_FORMATS, default=IMPORT_FORMATS[0],
+                   help="what SOURCE holds: raw recordings folders (default raw), ROS bags (rosbag) or a LeRobot v3.0 dataset (lerobot)")
+    p.add_argument("--labels", type=Path, default=None, metavar="CSV",
+                   help="recording,label[,split] rows: required with rosbag; with lerobot (recording = episode index) "
+                        "it replaces the episodes' weak labels (default: none, the labels the source carries)")
+    p.add_argument("--joint-topic", default=DEFAULT_JOINT_TOPIC,
+                   help=f"rosbag: sensor_msgs/JointState topic (default {DEFAULT_JOINT_TOPIC})")
+    p.add_argument("--image-topic", default=None,
+                   help="rosbag: sensor_msgs/Image topic of the scene camera (default: none given, the importer's choice)")
+    p.add_argument("--camera-info-topic", default=None,
+                   help="rosbag: sensor_msgs/CameraInfo topic (default: none given, the importer's choice)")
     p.set_defaults(run=import_)
+
+    p = actions.add_parser("export", help="write one config of a dataset folder as a LeRobot dataset")
+    p.add_argument("dir", type=Path, metavar="DIR", help="the dataset folder (checked first)")
+    p.add_argument("--format", choices=EXPORT_FORMATS, default=EXPORT_FORMATS[0],
+                   help="the format to write (default lerobot: LeRobot v3.0, meta/ + data/ parquet)")
+    p.add_argument("--task", choices=tasks, default=None, help="config to export (default: the folder's only config)")
+    p.add_argument("--out", type=Path, required=True, metavar="LDIR", help="the LeRobot dataset folder to create")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing export (a folder of meta/, data/ and README.md) once the new one is complete")
+    p.set_defaults(run=export)
 
     p = actions.add_parser("push", help="upload a dataset folder to the Hugging Face Hub")
     p.add_argument("dir", type=Path, metavar="DIR", help="the dataset folder to upload (checked first)")

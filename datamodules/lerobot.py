@@ -1,0 +1,558 @@
+"""LeRobot datasets out of and into weak-label-lfd folders (``weaklfd data export|import --format lerobot``).
+
+The LeRobot side is LeRobot's dataset format ``v3.0`` (``CODEBASE_VERSION`` of lerobot 0.4.x, the
+format ``LeRobotDataset`` reads today; v2.1 datasets must be converted by LeRobot's own script
+before it loads them). One exported task is one LeRobot dataset::
+
+    LDIR/meta/info.json                               codebase_version, fps 10, robot_type pr2, features, splits
+    LDIR/meta/stats.json                              per feature: min, max, mean, std, count, q01 .. q99
+    LDIR/meta/tasks.parquet                           task string -> task_index (pandas index = the string)
+    LDIR/meta/episodes/chunk-000/file-000.parquet     one row per episode: length, tasks, frame ranges,
+                                                      weak_label, weak_group, split, demo_id, scene_id
+    LDIR/data/chunk-000/file-000.parquet              one row per frame, one row group per episode
+    LDIR/meta/robot.json                              weaklfd's robot metadata, when the source has one
+    LDIR/README.md                                    a short card (what was exported, from which source)
+
+A frame holds ``observation.state`` (the 7 joint positions, rad), ``observation.effort`` (the 7
+joint efforts, N m), ``observation.images.scene`` and LeRobot's ``timestamp``, ``frame_index``,
+``episode_index``, ``index`` and ``task_index``. Only the ``length`` true steps of a demonstration
+become frames, never the padding. A weak-label-lfd demonstration has one scene image (the first
+camera frame), so the camera is an *image* feature (PNG bytes in the parquet file, no video), the
+same image in every frame of the episode. The weak label is the episode's task string
+(``"dabbing soft"``) and, explicitly, the ``weak_label`` column of ``meta/episodes``; train episodes
+come first and ``info.json``'s ``splits`` give both ranges (``{"train": "0:8", "test": "8:14"}``).
+
+LeRobot itself is not needed, and not used: lerobot 0.4.4 pins ``torch<2.11``, ``datasets<5``,
+``huggingface-hub<0.36`` and ``opencv-python-headless<4.13``, none of which this project's
+environment (torch 2.13, datasets 5, huggingface_hub 2, OpenCV 5) satisfies, so it does not install
+beside weaklfd. The documented layout is written and read with datasets, pyarrow and pandas.
+
+Import reads such a dataset (a local folder, or a Hub dataset repo id fetched with
+``huggingface_hub.snapshot_download``) back into a one-config weak-label-lfd folder, packaged like
+:mod:`datamodules.importer`: ``object_px`` from the colour segmentation of the image, padding to
+240 steps with each channel's last value, ``sim_*`` columns NaN and ``sim_label_*`` -1, everything
+read and validated before the folder appears atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import cv2
+import datasets
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from datamodules.build import check_target, encode_png, write_folder
+from datamodules.importer import LocateFn, pad
+from datamodules.staging import foreign_entries, staged_folder
+from datamodules.validate import validate_columns, validate_dataset_dir
+from weaklfd.errors import DatasetError
+from weaklfd.robot.metadata import imported_metadata
+from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, SIM_PREFIX, T_STEPS, TASKS, TaskSchema, task_schema
+
+CODEBASE_VERSION = "v3.0"
+FPS = 10  # weak-label-lfd trajectories are sampled at 10 Hz
+ROBOT_TYPE = "pr2"
+CAMERA = "scene"
+STATE, EFFORT, IMAGE_KEY = "observation.state", "observation.effort", f"observation.images.{CAMERA}"
+INFO_PATH, STATS_PATH, TASKS_PATH = "meta/info.json", "meta/stats.json", "meta/tasks.parquet"
+EPISODES_FILE = "meta/episodes/chunk-000/file-000.parquet"
+DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+ROBOT_FILE = "meta/robot.json"  # the weaklfd robot metadata, when the source folder has one (LeRobot ignores it)
+QUANTILES = (0.01, 0.10, 0.50, 0.90, 0.99)  # the quantiles LeRobot's stats carry
+INDEX_FEATURES = ("timestamp", "frame_index", "episode_index", "index", "task_index")
+REPO_ID = re.compile(r"^[A-Za-z0-9][\w.-]*/[\w.-]+$")
+
+
+def lerobot_features() -> dict[str, dict[str, Any]]:
+    """The ``features`` of ``meta/info.json``: dtype, shape and names of every per-frame column."""
+    scalar = {"shape": [1], "names": None}
+    return {
+        STATE: {"dtype": "float32", "shape": [N_JOINTS], "names": list(JOINT_NAMES)},
+        EFFORT: {"dtype": "float32", "shape": [N_JOINTS], "names": list(JOINT_NAMES)},
+        IMAGE_KEY: {"dtype": "image", "shape": [IMAGE_SIZE, IMAGE_SIZE, 3], "names": ["height", "width", "channels"]},
+        "timestamp": {"dtype": "float32", **scalar},
+        "frame_index": {"dtype": "int64", **scalar},
+        "episode_index": {"dtype": "int64", **scalar},
+        "index": {"dtype": "int64", **scalar},
+        "task_index": {"dtype": "int64", **scalar},
+    }
+
+
+def _hf_features() -> datasets.Features:
+    """The Hugging Face features LeRobot derives from ``lerobot_features`` (get_hf_features_from_features)."""
+    out: dict[str, Any] = {}
+    for key, ft in lerobot_features().items():
+        if ft["dtype"] == "image":
+            out[key] = datasets.Image()
+        elif ft["shape"] == [1]:
+            out[key] = datasets.Value(ft["dtype"])
+        else:
+            out[key] = datasets.List(datasets.Value(ft["dtype"]), length=ft["shape"][0])
+    return datasets.Features(out)
+
+
+def task_string(task: str, word: str) -> str:
+    """The LeRobot task string of a demonstration with weak label ``word`` (``"dabbing soft"``)."""
+    return f"{task} {word}"
+
+
+def _vector_stats(x: np.ndarray) -> dict[str, list]:
+    """(N, C) -> LeRobot's per-channel statistics (float64 lists; count is the number of frames)."""
+    x = x.astype(np.float64)
+    out = {k: fn(x, axis=0).tolist() for k, fn in (("min", np.min), ("max", np.max), ("mean", np.mean), ("std", np.std))}
+    out["count"] = [int(len(x))]
+    for q in QUANTILES:
+        out[f"q{int(round(q * 100)):02d}"] = np.quantile(x, q, axis=0).tolist()
+    return out
+
+
+def _image_stats(images: np.ndarray, counts: np.ndarray) -> dict[str, list]:
+    """(E, H, W, 3) uint8 scene images, each shown ``counts[e]`` frames -> per-channel stats in [0, 1], shape (3, 1, 1)."""
+    px = images.astype(np.float64).reshape(len(images), -1, 3) / 255.0  # (E, H*W, 3)
+    weights = np.repeat(counts.astype(np.float64), px.shape[1])
+    flat = px.reshape(-1, 3)
+    mean = np.average(flat, axis=0, weights=weights)
+    std = np.sqrt(np.average((flat - mean) ** 2, axis=0, weights=weights))
+    order = np.argsort(flat, axis=0)
+    stats = {"min": flat.min(axis=0), "max": flat.max(axis=0), "mean": mean, "std": std}
+    for q in QUANTILES:  # weighted quantile per channel: the first value whose cumulative weight reaches q
+        stats[f"q{int(round(q * 100)):02d}"] = np.array([
+            flat[order[np.searchsorted(np.cumsum(weights[order[:, c]]) / weights.sum(), q), c], c] for c in range(3)
+        ])
+    out = {k: v.reshape(3, 1, 1).tolist() for k, v in stats.items()}
+    out["count"] = [int(counts.sum())]
+    return out
+
+
+def _card(task: str, source: str, n_train: int, n_test: int, frames: int) -> str:
+    simulated = source == "simulated"
+    origin = ("SIMULATED demonstrations from weaklfd's PR2 simulator (no real robot recorded them)" if simulated
+              else "demonstrations imported into weaklfd from recordings")
+    return (
+        "---\nlicense: mit\ntags:\n- LeRobot\n- weaklfd\n" + ("- simulated\n" if simulated else "") + "---\n\n"
+        f"# weak-label-lfd {task} (LeRobot {CODEBASE_VERSION})\n\n"
+        f"{origin}, exported by `weaklfd data export --format lerobot`. {n_train} train and {n_test} test episodes, "
+        f"{frames} frames at {FPS} Hz (only each demonstration's true steps, no padding).\n\n"
+        "Each frame: `observation.state` (7 PR2 right-arm joint positions, rad), `observation.effort` (7 joint "
+        f"efforts, N m), `{IMAGE_KEY}` (the demonstration's single 128x128 scene image, repeated in every frame). "
+        "Each episode carries one weak label: its task string and the `weak_label` column of `meta/episodes`; "
+        "`split` says train or test.\n"
+    )
+
+
+def _source_kind(data_dir: Path) -> str:
+    from datamodules.validate import CARD_FILE, read_card_metadata
+
+    try:
+        tags = read_card_metadata(data_dir / CARD_FILE).get("tags", [])
+    except (DatasetError, OSError):
+        return "imported"
+    return "simulated" if "simulated" in [str(t).lower() for t in (tags or [])] else "imported"
+
+
+def _export_entry(relative: Path) -> bool:
+    """Whether a path inside a LeRobot folder is one that an export writes."""
+    text = relative.as_posix()
+    return (text in ("README.md", "meta", "data", "meta/episodes", INFO_PATH, STATS_PATH, TASKS_PATH, ROBOT_FILE)
+            or re.fullmatch(r"(meta/episodes|data)/chunk-\d{3}(/file-\d{3}\.parquet)?", text) is not None)
+
+
+def _check_lerobot_target(out: Path, overwrite: bool) -> None:
+    """Like check_target, for a LeRobot folder: replace only a folder an export wrote."""
+    if not out.exists():
+        return
+    if not overwrite:
+        raise DatasetError(f"{out} exists; pass --overwrite to replace it")
+    if not out.is_dir():
+        raise DatasetError(f"{out} exists and is not a folder; refusing to replace it")
+    if any(out.iterdir()) and not (out / INFO_PATH).is_file():
+        raise DatasetError(f"{out} exists and is not a LeRobot dataset (no {INFO_PATH}); refusing to replace it")
+    foreign = foreign_entries(out, _export_entry)
+    if foreign:
+        raise DatasetError(f"{out} holds {foreign[0]}, which no export writes; refusing to replace the folder "
+                           "(move it away or choose another --out)")
+
+
+def export_lerobot(data_dir: str | Path, out_dir: str | Path, task: str | None = None, overwrite: bool = False) -> Path:
+    """Write one task of a weak-label-lfd folder as a LeRobot (v3.0) dataset.
+
+    Args:
+        data_dir: a weak-label-lfd dataset folder (validated first).
+        out_dir: the LeRobot dataset folder to create.
+        task: the config to export; None: the folder's only config (an error if it has both).
+        overwrite: replace an existing export in ``out_dir`` once the new one is complete.
+
+    Returns:
+        The folder written.
+
+    Raises:
+        DatasetError: an invalid source, an ambiguous task or a refused target; nothing is written then.
+    """
+    from datamodules.datamodule import load_local
+
+    data, out = Path(data_dir), Path(out_dir)
+    if task is None:
+        present = [t for t in TASKS if (data / t).is_dir()]
+        if len(present) != 1:
+            found = ", ".join(present) or "none"
+            raise DatasetError(f"{data}: holds configs {found}; choose one with --task")
+        task = present[0]
+    try:
+        schema = task_schema(task)
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
+    validate_dataset_dir(data, task)
+    _check_lerobot_target(out, overwrite)
+    splits = load_local(data, task)
+    with staged_folder(out, lambda target: _check_lerobot_target(target, overwrite)) as tmp:
+        info = _write_lerobot(tmp, splits, schema)
+        robot = data / task / "robot.json"
+        if robot.is_file():
+            (tmp / ROBOT_FILE).write_bytes(robot.read_bytes())
+        n_test = len(splits["test"]) if "test" in splits else 0
+        card = _card(task, _source_kind(data), len(splits["train"]), n_test, info["total_frames"])
+        (tmp / "README.md").write_text(card, encoding="utf-8")
+    return out
+
+
+def _write_lerobot(folder: Path, splits: Mapping[str, datasets.Dataset], schema: TaskSchema) -> dict[str, Any]:
+    """Write data/, meta/episodes, meta/tasks, meta/stats and meta/info of one task into ``folder``; returns info."""
+    episodes: dict[str, list] = {k: [] for k in (
+        "episode_index", "tasks", "length", "data/chunk_index", "data/file_index", "dataset_from_index",
+        "dataset_to_index", "meta/episodes/chunk_index", "meta/episodes/file_index",
+        "weak_label", "weak_group", "split", "demo_id", "scene_id")}
+    task_strings: list[str] = []
+    states, efforts, images, split_ranges = [], [], [], {}
+    index_columns: dict[str, list] = {k: [] for k in INDEX_FEATURES}
+    data_file = folder / DATA_PATH.format(chunk_index=0, file_index=0)
+    data_file.parent.mkdir(parents=True)
+    arrow_schema = _hf_features().arrow_schema  # carries the datasets features as schema metadata
+    total = 0
+    # one row group per episode: its repeated scene image is dictionary-encoded once, not stored length times
+    with pq.ParquetWriter(data_file, arrow_schema, dictionary_pagesize_limit=1 << 28) as writer:
+        for split in ("train", "test"):
+            if split not in splits:
+                continue
+            first = len(episodes["episode_index"])
+            for row in splits[split].with_format("numpy"):
+                e, length = len(episodes["episode_index"]), int(row["length"])
+                word = schema.labels[int(row["label"])]
+                text = task_string(schema.task, word)
+                if text not in task_strings:
+                    task_strings.append(text)
+                image = np.asarray(row["image"], dtype=np.uint8)
+                cols = {
+                    STATE: np.asarray(row["joint_positions"], np.float32)[:length],  # (L, J), the padding dropped
+                    EFFORT: np.asarray(row["joint_efforts"], np.float32)[:length],  # (L, J)
+                    "timestamp": (np.arange(length) / FPS).astype(np.float32),
+                    "frame_index": np.arange(length, dtype=np.int64),
+                    "episode_index": np.full(length, e, np.int64),
+                    "index": np.arange(total, total + length, dtype=np.int64),
+                    "task_index": np.full(length, task_strings.index(text), np.int64),
+                }
+                table = pa.Table.from_pydict({
+                    STATE: cols[STATE].tolist(), EFFORT: cols[EFFORT].tolist(),
+                    IMAGE_KEY: [encode_png(image)] * length,
+                    **{k: cols[k] for k in INDEX_FEATURES},
+                }, schema=arrow_schema)
+                writer.write_table(table, row_group_size=length)
+                for key, value in (("episode_index", e), ("tasks", [text]), ("length", length), ("data/chunk_index", 0),
+                                   ("data/file_index", 0), ("dataset_from_index", total),
+                                   ("dataset_to_index", total + length), ("meta/episodes/chunk_index", 0),
+                                   ("meta/episodes/file_index", 0), ("weak_label", word),
+                                   ("weak_group", schema.group_of(word).name), ("split", split),
+                                   ("demo_id", int(row["demo_id"])), ("scene_id", int(row["scene_id"]))):
+                    episodes[key].append(value)
+                states.append(cols[STATE])
+                efforts.append(cols[EFFORT])
+                images.append(image)
+                for k in INDEX_FEATURES:
+                    index_columns[k].append(cols[k])
+                total += length
+            split_ranges[split] = f"{first}:{len(episodes['episode_index'])}"
+    lengths = np.asarray(episodes["length"])
+    stats = {
+        STATE: _vector_stats(np.concatenate(states)), EFFORT: _vector_stats(np.concatenate(efforts)),
+        IMAGE_KEY: _image_stats(np.stack(images), lengths),
+        **{k: _vector_stats(np.concatenate(v).astype(np.float64)[:, None]) for k, v in index_columns.items()},
+    }
+    (folder / EPISODES_FILE).parent.mkdir(parents=True)
+    pd.DataFrame(episodes).to_parquet(folder / EPISODES_FILE, index=False)
+    # LeRobot keeps its tasks as a DataFrame indexed by the task string, with a task_index column
+    pd.DataFrame({"task_index": range(len(task_strings))}, index=task_strings).to_parquet(folder / TASKS_PATH)
+    info = {
+        "codebase_version": CODEBASE_VERSION, "robot_type": ROBOT_TYPE,
+        "total_episodes": len(lengths), "total_frames": total, "total_tasks": len(task_strings),
+        "chunks_size": 1000, "data_files_size_in_mb": 100, "video_files_size_in_mb": 200,
+        "fps": FPS, "splits": split_ranges, "data_path": DATA_PATH, "video_path": None,
+        "features": lerobot_features(),
+    }
+    (folder / INFO_PATH).write_text(json.dumps(info, indent=4) + "\n", encoding="utf-8")
+    (folder / STATS_PATH).write_text(json.dumps(stats, indent=4) + "\n", encoding="utf-8")
+    return info
+
+
+def _resolve_source(source: str | Path) -> Path:
+    """A local LeRobot folder as is; a Hub dataset repo id (``user/name``) downloaded; else one clear error."""
+    path = Path(source)
+    if path.is_dir():
+        return path
+    text = str(source)
+    if path.exists() or not REPO_ID.match(text):
+        raise DatasetError(f"{text}: no such LeRobot dataset folder (nor a Hub repo id user/name)")
+    try:
+        from huggingface_hub import snapshot_download
+
+        return Path(snapshot_download(repo_id=text, repo_type="dataset"))
+    except Exception as err:  # offline, unknown repo, no access: one line, whatever the cause
+        reason = " ".join(str(err).split())[:200] or type(err).__name__
+        raise DatasetError(f"{text}: not a local folder, and the Hub dataset could not be downloaded ({reason})") from None
+
+
+def _read_info(root: Path) -> dict[str, Any]:
+    path = root / INFO_PATH
+    if not path.is_file():
+        raise DatasetError(f"{root}: no {INFO_PATH}; not a LeRobot dataset")
+    try:
+        info = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise DatasetError(f"{path}: not JSON ({' '.join(str(err).split())})") from None
+    if not isinstance(info, dict) or not isinstance(info.get("features"), dict):
+        raise DatasetError(f"{path}: no features mapping")
+    version = info.get("codebase_version")
+    if version != CODEBASE_VERSION:
+        raise DatasetError(f"{path}: codebase_version {version!r}; only LeRobot {CODEBASE_VERSION} datasets are read "
+                           "(convert older ones with LeRobot's conversion script)")
+    if info.get("fps") != FPS:
+        raise DatasetError(f"{path}: fps {info.get('fps')!r}; weak-label-lfd trajectories are sampled at {FPS} Hz")
+    features = info["features"]
+    for key, want in ((STATE, [N_JOINTS]), (EFFORT, [N_JOINTS])):
+        if key not in features:
+            raise DatasetError(f"{path}: no feature {key!r} (the {N_JOINTS} joint {'positions' if key == STATE else 'efforts'})")
+        if list(features[key].get("shape", [])) != want:
+            raise DatasetError(f"{path}: feature {key!r} has shape {features[key].get('shape')}, expected {want}")
+    cameras = [k for k, ft in features.items() if k.startswith("observation.images.") and isinstance(ft, dict)]
+    if not cameras:
+        raise DatasetError(f"{path}: no observation.images.* feature (the scene image)")
+    camera = IMAGE_KEY if IMAGE_KEY in cameras else cameras[0]
+    if features[camera].get("dtype") != "image":
+        raise DatasetError(f"{path}: {camera} is stored as {features[camera].get('dtype')!r}; only image features are read "
+                           "(a video-encoded camera is not)")
+    info["_camera"] = camera
+    return info
+
+
+def _read_parquets(root: Path, folder: str, columns: list[str] | None = None, first_frames: bool = False) -> pd.DataFrame:
+    """The rows of ``<root>/<folder>/chunk-*/file-*.parquet`` (only ``columns``; only frame 0 of each
+    episode with ``first_frames``, filtered while reading so the repeated images are never all in memory)."""
+    files = sorted((root / folder).glob("chunk-*/file-*.parquet"))
+    if not files:
+        raise DatasetError(f"{root}: no {folder}/chunk-*/file-*.parquet files")
+    parts = []
+    try:
+        for f in files:
+            names = pq.read_schema(f).names
+            missing = [c for c in columns or () if c not in names]
+            if missing:
+                raise DatasetError(f"{f}: no column {missing[0]!r}")
+            filters = [("frame_index", "=", 0)] if first_frames else None
+            parts.append(pq.read_table(f, columns=columns, filters=filters).to_pandas())
+    except (OSError, ValueError, KeyError, pa.ArrowException) as err:  # pyarrow's errors derive from these
+        raise DatasetError(f"{root / folder}: unreadable parquet ({' '.join(str(err).split())[:200]})") from None
+    return pd.concat(parts, ignore_index=True)
+
+
+def read_label_csv(path: str | Path) -> dict[int, tuple[str, str | None]]:
+    """``recording,label[,split]`` rows (recording = the LeRobot episode index) -> {episode: (label, split)}."""
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError(f"{path}: no such labels file")
+    out: dict[int, tuple[str, str | None]] = {}
+    try:
+        with path.open(encoding="utf-8-sig", newline="") as f:
+            for n, row in enumerate(csv.reader(f), start=1):
+                cells = [c.strip() for c in row]
+                if not cells or not any(cells) or (n == 1 and cells[0].lower() == "recording"):
+                    continue  # blank line or header
+                if len(cells) not in (2, 3):
+                    raise DatasetError(f"{path}:{n}: expected recording,label[,split], got {len(cells)} fields")
+                try:
+                    episode = int(cells[0])
+                except ValueError:
+                    raise DatasetError(f"{path}:{n}: recording {cells[0]!r} is not an episode index") from None
+                if episode in out:
+                    raise DatasetError(f"{path}:{n}: episode {episode} labelled twice")
+                out[episode] = (cells[1], cells[2] if len(cells) == 3 and cells[2] else None)
+    except UnicodeDecodeError as err:
+        raise DatasetError(f"{path}: not UTF-8 text ({err.reason} at byte {err.start})") from None
+    return out
+
+
+def _decode_image(value: Any, where: str) -> np.ndarray:
+    data = value.get("bytes") if isinstance(value, Mapping) else None
+    if not data:
+        raise DatasetError(f"{where}: the image holds no embedded bytes")
+    image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if image is None or image.dtype != np.uint8 or image.ndim != 3 or image.shape != (IMAGE_SIZE, IMAGE_SIZE, 3):
+        shape = None if image is None else image.shape
+        raise DatasetError(f"{where}: image of shape {shape}, expected {IMAGE_SIZE}x{IMAGE_SIZE} RGB uint8")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+
+
+EPISODE_EXTRAS = ("tasks", "weak_label", "split", "demo_id", "scene_id")  # optional meta/episodes columns read
+
+
+def _has(root: Path, column: str) -> bool:
+    files = sorted((root / "meta/episodes").glob("chunk-*/file-*.parquet"))
+    try:
+        return bool(files) and column in pq.read_schema(files[0]).names
+    except (OSError, ValueError, pa.ArrowException):
+        return False  # _read_parquets names the unreadable file
+
+
+def _split_of(episode: int, info: Mapping[str, Any]) -> str | None:
+    for name, span in (info.get("splits") or {}).items():
+        try:
+            lo, hi = (int(v) for v in str(span).split(":"))
+        except ValueError:
+            continue
+        if lo <= episode < hi and name in ("train", "test"):
+            return name
+    return None
+
+
+def _episode_row(index: int, episode: int, frames: pd.DataFrame, image_value: Any, meta: Mapping[str, Any], word: str,
+                 schema: TaskSchema, locate_fn: LocateFn, where: str) -> dict[str, Any]:
+    """One episode's frames -> a row of the task's schema (as datamodules.importer builds it)."""
+    frames = frames.sort_values("frame_index")
+    length = len(frames)
+    if length == 0 or length > T_STEPS:
+        raise DatasetError(f"{where}: episode {episode} has {length} frames; expected 1 .. {T_STEPS}")
+    positions = np.stack(frames[STATE].to_numpy()).astype(np.float32)  # (L, J)
+    efforts = np.stack(frames[EFFORT].to_numpy()).astype(np.float32)  # (L, J)
+    if not (np.isfinite(positions).all() and np.isfinite(efforts).all()):
+        raise DatasetError(f"{where}: episode {episode} holds NaN or inf joint values")
+    try:
+        group = schema.group_of(word)
+    except ValueError as err:
+        raise DatasetError(f"{where}: episode {episode}: {err}") from None
+    image = _decode_image(image_value, f"{where}: episode {episode}")
+    centres = []
+    for name in schema.objects:
+        try:
+            centres.append(np.asarray(locate_fn(image, name.split("_")[0]), dtype=np.float32))
+        except ValueError as err:
+            raise DatasetError(f"{where}: episode {episode}: cannot find the {name} in the image ({err})") from None
+    row = {
+        "demo_id": int(meta.get("demo_id", index)), "scene_id": int(meta.get("scene_id", episode)), "image": image,
+        "joint_positions": pad(positions), "joint_efforts": pad(efforts), "length": length,
+        "group": schema.group_index(group.name), "label": schema.labels.index(word),
+        "object_px": np.stack(centres),
+        SIM_PREFIX + "object_xyz": np.full((len(schema.objects), 3), np.nan, np.float32),
+    }
+    row.update({SIM_PREFIX + f.name: float("nan") for f in schema.factors})
+    row.update({SIM_PREFIX + "label_" + g.name: -1 for g in schema.groups})
+    return row
+
+
+def import_lerobot(
+    source: str | Path,
+    task: str,
+    out_dir: str | Path,
+    labels: str | Path | None = None,
+    overwrite: bool = False,
+    locate_fn: LocateFn | None = None,
+) -> Path:
+    """Read a LeRobot (v3.0) dataset and package it as a one-config weak-label-lfd folder.
+
+    Args:
+        source: a local LeRobot dataset folder, or a Hub dataset repo id (downloaded first).
+        task: the config to write (dabbing or pouring); labels must be of its vocabulary.
+        out_dir: the dataset folder to create.
+        labels: a ``recording,label[,split]`` CSV (recording = episode index) that labels every episode;
+            None: each episode's ``weak_label`` (else the last word of its task string), split from
+            ``meta/episodes`` or ``info.json``'s ``splits`` (train where neither says).
+        overwrite: replace an existing ``out_dir`` (only after the new folder is complete).
+        locate_fn: ``(image, colour) -> (u, v)``; weaklfd.metrics.segmentation.object_centroid if None.
+
+    Returns:
+        The folder written.
+
+    Raises:
+        DatasetError: naming the file or episode and the problem; nothing is written then.
+    """
+    try:
+        schema = task_schema(task)
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
+    out = Path(out_dir)
+    check_target(out, overwrite)
+    csv_labels = read_label_csv(labels) if labels is not None else None
+    root = _resolve_source(source)
+    info = _read_info(root)
+    camera = info["_camera"]
+    frames = _read_parquets(root, "data", [STATE, EFFORT, "episode_index", "frame_index", "task_index"])
+    firsts = _read_parquets(root, "data", [camera, "episode_index"], first_frames=True)
+    images = dict(zip(firsts["episode_index"].astype(int), firsts[camera]))  # episode -> its first frame's image
+    episodes = _read_parquets(root, "meta/episodes", ["episode_index"] + [c for c in EPISODE_EXTRAS if _has(root, c)])
+    tasks = pd.read_parquet(root / TASKS_PATH) if (root / TASKS_PATH).is_file() else None
+    locate_fn = locate_fn or _default_locate()
+    by_episode = dict(tuple(frames.groupby("episode_index", sort=True)))
+    splits: dict[str, dict[str, list]] = {s: {name: [] for name in schema.features()} for s in ("train", "test")}
+    where = str(root)
+    for index, meta in enumerate(episodes.sort_values("episode_index").to_dict("records")):
+        episode = int(meta["episode_index"])
+        if csv_labels is not None:
+            if episode not in csv_labels:
+                raise DatasetError(f"{labels}: no label for episode {episode}")
+            word, split = csv_labels[episode]
+        else:
+            word, split = meta.get("weak_label"), meta.get("split")
+            if not isinstance(word, str) or not word:
+                texts = list(meta.get("tasks") if meta.get("tasks") is not None else [])
+                if not texts and tasks is not None and episode in by_episode:
+                    first = int(by_episode[episode]["task_index"].iloc[0])
+                    texts = [t for t, i in zip(tasks.index, tasks["task_index"]) if int(i) == first]
+                if not texts:
+                    raise DatasetError(f"{where}: episode {episode} has no weak_label and no task string; give --labels")
+                word = str(texts[0]).split()[-1]
+        split = split if isinstance(split, str) and split else (_split_of(episode, info) or "train")
+        if split not in ("train", "test"):
+            raise DatasetError(f"{where}: episode {episode} has split {split!r}, expected train or test")
+        if episode not in by_episode:
+            raise DatasetError(f"{where}: episode {episode} has no frames in data/")
+        if episode not in images:
+            raise DatasetError(f"{where}: episode {episode} has no frame 0 (its scene image)")
+        row = _episode_row(index, episode, by_episode[episode], images[episode], meta, word, schema, locate_fn, where)
+        for name, value in row.items():
+            splits[split][name].append(value)
+    if csv_labels is not None and (extra := sorted(set(csv_labels) - {int(e) for e in episodes["episode_index"]})):
+        raise DatasetError(f"{labels}: episode {extra[0]} is not in {where}")
+    if not splits["train"]["demo_id"]:
+        raise DatasetError(f"{where}: no train episodes")
+    for split, columns in splits.items():
+        if columns["demo_id"]:
+            validate_columns(columns, schema, where=f"{where} ({split})")
+    try:
+        meta = imported_metadata(root / "meta")  # meta/robot.json, when a weaklfd export wrote one
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
+    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp:
+        write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
+        validate_dataset_dir(tmp)
+    return out
+
+
+def _default_locate() -> LocateFn:
+    from weaklfd.metrics.segmentation import object_centroid
+
+    return object_centroid

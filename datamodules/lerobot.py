@@ -1,7 +1,7 @@
 """LeRobot datasets out of and into weak-label-lfd folders (``weaklfd data export|import --format lerobot``).
 
 The LeRobot side is LeRobot's dataset format ``v3.0`` (``CODEBASE_VERSION`` of lerobot 0.4.x, the
-format ``LeRobotDataset`` reads today; v2.1 datasets must be converted by LeRobot's own script
+format its ``LeRobotDataset`` reads; v2.1 datasets must be converted by LeRobot's own script
 before it loads them). One exported task is one LeRobot dataset::
 
     LDIR/meta/info.json                               codebase_version, fps 10, robot_type pr2, features, splits
@@ -23,9 +23,12 @@ same image in every frame of the episode. The weak label is the episode's task s
 come first and ``info.json``'s ``splits`` give both ranges (``{"train": "0:8", "test": "8:14"}``).
 
 LeRobot itself is not needed, and not used: lerobot 0.4.4 pins ``torch<2.11``, ``datasets<5``,
-``huggingface-hub<0.36`` and ``opencv-python-headless<4.13``, none of which this project's
-environment (torch 2.13, datasets 5, huggingface_hub 2, OpenCV 5) satisfies, so it does not install
-beside weaklfd. The documented layout is written and read with datasets, pyarrow and pandas.
+``huggingface-hub<0.36`` and ``opencv-python-headless<4.13``; ``pip install --dry-run
+lerobot==0.4.4`` beside weaklfd would replace torch 2.13 (CPU) by 2.10 (CUDA), datasets 5 by 4.8,
+huggingface_hub 2 by 0.35, numpy 2.4 by 2.2 and OpenCV 5 by 4.12, so it is no optional extra of this
+project. The documented layout is written and read with datasets, pyarrow and pandas; lerobot
+0.4.4's own ``LeRobotDataset`` opens an export (episodes, frames, fps, splits, stats, task strings;
+checked with its torchvision/accelerate imports stubbed out, since it cannot be installed here).
 
 Import reads such a dataset (a local folder, or a Hub dataset repo id fetched with
 ``huggingface_hub.snapshot_download``) back into a one-config weak-label-lfd folder, packaged like

@@ -20,7 +20,7 @@ from datamodules.rosbag_import import DEFAULTS_SOURCE, crop_intrinsics, import_r
 from datamodules.validate import validate_dataset_dir
 from weaklfd.errors import DatasetError
 from weaklfd.robot.camera import Kinect2Camera
-from weaklfd.schema import JOINT_NAMES
+from weaklfd.schema import JOINT_NAMES, task_schema
 
 ROS1, ROS2 = get_typestore(Stores.ROS1_NOETIC), get_typestore(Stores.ROS2_HUMBLE)
 IMAGE_TOPIC = "/head_mount_kinect2/qhd/image_color_rect"
@@ -209,15 +209,24 @@ def test_other_topics_are_named_and_a_named_camera_info_must_exist(demos, tmp_pa
     np.testing.assert_array_equal(load(out)[0]["image"], demos[4]["image"])
 
 
-def test_imported_bags_train_with_the_smoke_recipe(demos, tmp_path):
+def test_imported_bags_train_with_the_default_recipe_and_evaluate(demos, tmp_path):
+    from weaklfd.cli import main
+
     bags = tmp_path / "bags"
     bags.mkdir()
-    for i, demo in enumerate(demos):
+    for i, demo in enumerate(demos):  # every label in train (its Gaussian is fitted), two scenes again as test
         write_bag(bags / f"demo{i}.bag", ROS1, joint_messages(demo), demo["image"], k=K128)
-    labels = labels_csv(tmp_path / "labels.csv", [(f"demo{i}", d["label"], "train") for i, d in enumerate(demos)])
-    out = import_rosbags(bags, "dabbing", labels, tmp_path / "bag-lfd")
-    assert fit(RECIPES / "smoke.yaml", out, tmp_path / "runs", "--trainer.max_epochs", "1",
-               "--trainer.limit_train_batches", "2", "--trainer.limit_val_batches", "1") == 0
+    for i in (3, 8):
+        write_bag(bags / f"held{i}.bag", ROS1, joint_messages(demos[i]), demos[i]["image"], k=K128)
+    rows = [(f"demo{i}", d["label"], "train") for i, d in enumerate(demos)] + [(f"held{i}", demos[i]["label"], "test") for i in (3, 8)]
+    out = import_rosbags(bags, "dabbing", labels_csv(tmp_path / "labels.csv", rows), tmp_path / "bag-lfd")
+    # the default dabbing recipe (its scene augmentation warps through the robot.json written from camera_info)
+    assert fit(RECIPES / "vae_weak.yaml", out, tmp_path / "runs", "--trainer.max_epochs", "1",
+               "--trainer.limit_train_batches", "2", "--trainer.limit_val_batches", "1", "--trainer.enable_progress_bar", "false") == 0
+    (ckpt,) = (tmp_path / "runs").glob("vae_weak/version_0/checkpoints/last.ckpt")
+    assert main(["evaluate", "--ckpt", str(ckpt), "--data", str(out), "--num", "2", "--quiet", "--out", str(tmp_path / "eval")]) == 0
+    metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
+    assert metrics["scenes"] == 2 and set(metrics["single"]) == set(task_schema("dabbing").labels)
 
 
 def _short(demo, steps=20):

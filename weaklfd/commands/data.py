@@ -107,7 +107,7 @@ def import_(args: argparse.Namespace) -> int:
             raise DatasetError("--labels is read with --format rosbag or lerobot; raw recordings keep theirs in label.txt")
         path = import_recordings(Path(args.raw_dir), args.task, args.out, overwrite=args.overwrite)
     elif args.format == "lerobot":
-        from datamodules.lerobot import import_lerobot
+        from datamodules.lerobot_import import import_lerobot
 
         path = import_lerobot(args.raw_dir, args.task, args.out, labels=args.labels, overwrite=args.overwrite)
     else:

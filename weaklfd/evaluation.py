@@ -100,6 +100,12 @@ class Scene:
     raw_image: np.ndarray  # (H, W, 3) uint8
 
 
+def _has_true_factors(labels) -> bool:
+    """Whether every demonstration has the simulator's true label of every group (imported rows hold -1)."""
+    values = np.asarray(labels)
+    return values.size > 0 and bool((values >= 0).all())
+
+
 def held_out_scenes(demos: Demos, schema: TaskSchema) -> list[Scene]:
     """One Scene per distinct test scene id, in order of first appearance."""
     scenes, seen = [], set()
@@ -391,8 +397,12 @@ def evaluate_model(
     following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, **draws)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
-    scores = disentanglement_scores(codes_test.numpy(), test.true_labels, codes_train.numpy(), train.true_labels, axes, seed)
-    scores["axis_purity"] = {g.name: float(v) for g, v in zip(schema.groups, scores["axis_purity"])}
+    if _has_true_factors(test.true_labels) and _has_true_factors(train.true_labels):
+        scores = disentanglement_scores(codes_test.numpy(), test.true_labels, codes_train.numpy(), train.true_labels, axes, seed)
+        scores["axis_purity"] = {g.name: float(v) for g, v in zip(schema.groups, scores["axis_purity"])}
+    else:  # imported recordings carry no simulator factors (sim_label_* -1): the scores are undefined, not zero
+        scores = {name: None for name in ("mig", "sap", "dci_disentanglement", "dci_completeness", "dci_informativeness")}
+        scores["axis_purity"] = {g.name: None for g in schema.groups}
     scores["factors"] = [SIM_PREFIX + "label_" + g.name for g in schema.groups]
     return {
         "task": schema.task,

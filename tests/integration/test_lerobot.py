@@ -239,3 +239,14 @@ def test_labels_and_splits_from_the_task_strings_and_info_alone(source, exported
         np.testing.assert_array_equal(src[split]["label"], got[split]["label"])
         np.testing.assert_array_equal(src[split]["joint_efforts"], got[split]["joint_efforts"])
     assert got["test"]["scene_id"][0] == len(src["train"]["demo_id"])  # the episode index stands in
+
+
+def test_lerobot_s_own_reader_opens_an_export(exported):
+    """Runs where LeRobot is installed; lerobot 0.4.4 pins torch<2.11 and datasets<5, so it cannot be installed
+    beside this project (datamodules/lerobot.py), and here the test is skipped."""
+    lerobot_dataset = pytest.importorskip("lerobot.datasets.lerobot_dataset")
+    ds = lerobot_dataset.LeRobotDataset("local/weak-label-lfd", root=exported)
+    info = json.loads((exported / INFO_PATH).read_text())
+    assert ds.num_episodes == info["total_episodes"] and ds.num_frames == info["total_frames"] and ds.fps == 10
+    frame = ds[0]
+    assert tuple(frame["observation.state"].shape) == (7,) and frame["task"].startswith("dabbing ")

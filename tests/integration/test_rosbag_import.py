@@ -227,6 +227,8 @@ def test_imported_bags_train_with_the_default_recipe_and_evaluate(demos, tmp_pat
     assert main(["evaluate", "--ckpt", str(ckpt), "--data", str(out), "--num", "2", "--quiet", "--out", str(tmp_path / "eval")]) == 0
     metrics = json.loads((tmp_path / "eval" / "metrics.json").read_text())
     assert metrics["scenes"] == 2 and set(metrics["single"]) == set(task_schema("dabbing").labels)
+    # no simulator factors in a recording: the disentanglement scores are undefined (null), not 0 or 1
+    assert all(metrics["disentanglement"][k] is None for k in ("mig", "sap", "dci_disentanglement", "dci_informativeness"))
 
 
 def _short(demo, steps=20):

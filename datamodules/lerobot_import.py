@@ -23,14 +23,12 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from datamodules.build import check_target, write_folder
-from datamodules.importer import LocateFn, pad
+from datamodules.build import check_target
+from datamodules.importer import LocateFn, recording_row, write_imported
 from datamodules.lerobot import CODEBASE_VERSION, EFFORT, FPS, IMAGE_KEY, INFO_PATH, REPO_ID, STATE, TASKS_PATH
-from datamodules.staging import staged_folder
-from datamodules.validate import validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError
 from weaklfd.robot.metadata import imported_metadata
-from weaklfd.schema import IMAGE_SIZE, N_JOINTS, SIM_PREFIX, T_STEPS, TaskSchema, task_schema
+from weaklfd.schema import IMAGE_SIZE, N_JOINTS, T_STEPS, TaskSchema, task_schema
 
 
 
@@ -175,26 +173,12 @@ def _episode_row(index: int, episode: int, frames: pd.DataFrame, image_value: An
     if not (np.isfinite(positions).all() and np.isfinite(efforts).all()):
         raise DatasetError(f"{where}: episode {episode} holds NaN or inf joint values")
     try:
-        group = schema.group_of(word)
+        schema.group_of(word)  # a word of the task's vocabulary
     except ValueError as err:
         raise DatasetError(f"{where}: episode {episode}: {err}") from None
     image = _decode_image(image_value, f"{where}: episode {episode}")
-    centres = []
-    for name in schema.objects:
-        try:
-            centres.append(np.asarray(locate_fn(image, name.split("_")[0]), dtype=np.float32))
-        except ValueError as err:
-            raise DatasetError(f"{where}: episode {episode}: cannot find the {name} in the image ({err})") from None
-    row = {
-        "demo_id": int(meta.get("demo_id", index)), "scene_id": int(meta.get("scene_id", episode)), "image": image,
-        "joint_positions": pad(positions), "joint_efforts": pad(efforts), "length": length,
-        "group": schema.group_index(group.name), "label": schema.labels.index(word),
-        "object_px": np.stack(centres),
-        SIM_PREFIX + "object_xyz": np.full((len(schema.objects), 3), np.nan, np.float32),
-    }
-    row.update({SIM_PREFIX + f.name: float("nan") for f in schema.factors})
-    row.update({SIM_PREFIX + "label_" + g.name: -1 for g in schema.groups})
-    return row
+    return recording_row(int(meta.get("demo_id", index)), int(meta.get("scene_id", episode)), image, positions, efforts, word,
+                         schema, locate_fn, f"{where}: episode {episode}'s image")
 
 
 def import_lerobot(
@@ -272,17 +256,11 @@ def import_lerobot(
         raise DatasetError(f"{labels}: episode {extra[0]} is not in {where}")
     if not splits["train"]["demo_id"]:
         raise DatasetError(f"{where}: no train episodes")
-    for split, columns in splits.items():
-        if columns["demo_id"]:
-            validate_columns(columns, schema, where=f"{where} ({split})")
     try:
         meta = imported_metadata(root / "meta")  # meta/robot.json, when a weaklfd export wrote one
     except ValueError as err:
         raise DatasetError(str(err)) from None
-    with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp:
-        write_folder(tmp, {task: splits}, source="imported", seed=None, metadata_by_task={task: meta} if meta else None)
-        validate_dataset_dir(tmp)
-    return out
+    return write_imported(splits, task, out, overwrite, meta, where)
 
 
 def _default_locate() -> LocateFn:

@@ -260,6 +260,10 @@ def sensors_section(metadata_by_task: Mapping[str, Mapping[str, Any]]) -> str:
             f"{cam['width']}x{cam['height']} | {cam['fx']:.2f}, {cam['fy']:.2f}, {cam['cx']:.2f}, {cam['cy']:.2f} | "
             f"{m['table_z_m']:g} |"
         )
+    for task, m in metadata_by_task.items():  # where an importer took the camera from (camera_info, or defaults)
+        for key, what in (("camera_source", "camera intrinsics"), ("table_z_note", "table height")):
+            if m.get(key):
+                rows += ["", f"{task}: {what}: {m[key]}."]
     joints = next(iter(metadata_by_task.values()))["joints"]
     rows += ["", "| joint | effort limit (N m) | velocity limit (rad/s) | lower / upper (rad) |", "|---|---|---|---|"]
     for j in joints:

@@ -189,6 +189,7 @@ def test_compressed_image_without_camera_info_gets_the_default_camera(demos, tmp
     assert meta["camera_source"] == DEFAULTS_SOURCE
     assert (meta["camera"]["fx"], meta["camera"]["cx"]) == (default.fx, default.cx)
     assert meta["camera"]["native"]["crop_xywh"] == [80, 0, 480, 480]
+    assert f"dabbing: camera intrinsics: {DEFAULTS_SOURCE}." in (out / "README.md").read_text()  # the card says so
 
 
 def test_other_topics_are_named_and_a_named_camera_info_must_exist(demos, tmp_path):

@@ -28,7 +28,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from datamodules.card import SplitSummary, render_card
-from datamodules.staging import foreign_entries, staged_folder
+from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import CARD_FILE, JOINT_COLUMNS, STATS_FILE, validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError, WeakLFDError
 from weaklfd.robot.metadata import write_metadata
@@ -127,18 +127,8 @@ def write_folder(
 def check_target(out_dir: Path, overwrite: bool) -> None:
     """DatasetError when ``out_dir`` may not be (re)placed by a new dataset folder: it exists without
     ``--overwrite``, or it holds anything a dataset build or import does not write (a user's files)."""
-    if not out_dir.exists():
-        return
-    if not overwrite:
-        raise DatasetError(f"{out_dir} exists; pass --overwrite to replace it")
-    if not out_dir.is_dir():
-        raise DatasetError(f"{out_dir} exists and is not a folder; refusing to replace it")
-    if any(out_dir.iterdir()) and not (out_dir / CARD_FILE).is_file():
-        raise DatasetError(f"{out_dir} exists and is not a dataset folder (no {CARD_FILE}); refusing to replace it")
-    foreign = foreign_entries(out_dir, _dataset_entry)
-    if foreign:
-        raise DatasetError(f"{out_dir} holds {foreign[0]}, which no dataset build writes; refusing to replace the folder "
-                           "(move it away or choose another --out)")
+    check_replaceable(out_dir, overwrite, f"a dataset folder (no {CARD_FILE})", lambda folder: (folder / CARD_FILE).is_file(),
+                      _dataset_entry, "dataset build")
 
 
 def _dataset_entry(relative: Path) -> bool:

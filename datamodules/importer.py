@@ -183,6 +183,17 @@ def recording_row(
     return row
 
 
+def import_target(task: str, out_dir: str | Path, overwrite: bool) -> tuple[TaskSchema, Path]:
+    """The task's schema and the output folder of an import, both checked before any recording is read."""
+    try:
+        schema = task_schema(task)
+    except ValueError as err:
+        raise DatasetError(str(err)) from None
+    out = Path(out_dir)
+    check_target(out, overwrite)
+    return schema, out
+
+
 def write_imported(
     splits: dict[str, dict[str, list]], task: str, out: Path, overwrite: bool, meta: dict | None, where: str
 ) -> Path:
@@ -228,12 +239,8 @@ def import_recordings(
     Raises:
         DatasetError: naming the demonstration folder and the problem; nothing is written then.
     """
-    try:
-        schema = task_schema(task)
-    except ValueError as err:
-        raise DatasetError(str(err)) from None
-    raw, out = Path(raw_dir), Path(out_dir)
-    check_target(out, overwrite)
+    schema, out = import_target(task, out_dir, overwrite)
+    raw = Path(raw_dir)
     if not raw.is_dir():
         raise DatasetError(f"{raw}: no such folder of raw recordings")
     folders = sorted(p for p in raw.iterdir() if p.is_dir() and not p.name.startswith("."))

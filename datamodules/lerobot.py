@@ -48,7 +48,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from datamodules.build import encode_png
-from datamodules.staging import foreign_entries, staged_folder
+from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import validate_dataset_dir
 from weaklfd.errors import DatasetError
 from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, N_JOINTS, TASKS, TaskSchema, task_schema
@@ -163,18 +163,8 @@ def _export_entry(relative: Path) -> bool:
 
 def _check_lerobot_target(out: Path, overwrite: bool) -> None:
     """Like check_target, for a LeRobot folder: replace only a folder an export wrote."""
-    if not out.exists():
-        return
-    if not overwrite:
-        raise DatasetError(f"{out} exists; pass --overwrite to replace it")
-    if not out.is_dir():
-        raise DatasetError(f"{out} exists and is not a folder; refusing to replace it")
-    if any(out.iterdir()) and not (out / INFO_PATH).is_file():
-        raise DatasetError(f"{out} exists and is not a LeRobot dataset (no {INFO_PATH}); refusing to replace it")
-    foreign = foreign_entries(out, _export_entry)
-    if foreign:
-        raise DatasetError(f"{out} holds {foreign[0]}, which no export writes; refusing to replace the folder "
-                           "(move it away or choose another --out)")
+    check_replaceable(out, overwrite, f"a LeRobot dataset (no {INFO_PATH})", lambda folder: (folder / INFO_PATH).is_file(),
+                      _export_entry, "export")
 
 
 def export_lerobot(data_dir: str | Path, out_dir: str | Path, task: str | None = None, overwrite: bool = False) -> Path:

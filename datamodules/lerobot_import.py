@@ -23,12 +23,11 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from datamodules.build import check_target
-from datamodules.importer import LocateFn, recording_row, write_imported
+from datamodules.importer import LocateFn, import_target, recording_row, write_imported
 from datamodules.lerobot import CODEBASE_VERSION, EFFORT, FPS, IMAGE_KEY, INFO_PATH, REPO_ID, STATE, TASKS_PATH
 from weaklfd.errors import DatasetError
 from weaklfd.robot.metadata import imported_metadata
-from weaklfd.schema import IMAGE_SIZE, N_JOINTS, T_STEPS, TaskSchema, task_schema
+from weaklfd.schema import IMAGE_SIZE, N_JOINTS, T_STEPS, TaskSchema
 
 
 
@@ -207,12 +206,7 @@ def import_lerobot(
     Raises:
         DatasetError: naming the file or episode and the problem; nothing is written then.
     """
-    try:
-        schema = task_schema(task)
-    except ValueError as err:
-        raise DatasetError(str(err)) from None
-    out = Path(out_dir)
-    check_target(out, overwrite)
+    schema, out = import_target(task, out_dir, overwrite)
     csv_labels = read_label_csv(labels) if labels is not None else None
     root = _resolve_source(source)
     info = _read_info(root)

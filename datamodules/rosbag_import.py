@@ -40,15 +40,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from datamodules.build import check_target
-from datamodules.importer import recording_row, write_imported
+from datamodules.importer import import_target, recording_row, write_imported
 from weaklfd.errors import DatasetError
 from weaklfd.limits import MAX_IMAGE_PIXELS, check_file
 from weaklfd.metrics.segmentation import object_centroid
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import DEFAULT_TORSO_HEIGHT, PR2Arm
 from weaklfd.robot.metadata import robot_metadata
-from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, T_STEPS, TaskSchema, task_schema
+from weaklfd.schema import IMAGE_SIZE, JOINT_NAMES, T_STEPS, TaskSchema
 from weaklfd.sim.demonstrations import CUP_HEIGHT, SAMPLING_RATE_HZ, TABLE_Z
 
 DEFAULT_IMAGE_TOPIC = "/head_mount_kinect2/qhd/image_color_rect"
@@ -391,12 +390,7 @@ def import_rosbags(
     Raises:
         DatasetError: one line naming the bag or labels file and the problem; nothing is written then.
     """
-    try:
-        schema = task_schema(task)
-    except ValueError as err:
-        raise DatasetError(str(err)) from None
-    out = Path(out_dir)
-    check_target(out, overwrite)
+    schema, out = import_target(task, out_dir, overwrite)
     bags = find_bags(source)
     names = [recording_name(b) for b in bags]
     for name in set(names):

@@ -19,6 +19,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from weaklfd.atomic import pid_alive
+from weaklfd.errors import DatasetError
 
 
 def stale_siblings(out_dir: str | Path) -> list[tuple[str, int, Path]]:
@@ -61,6 +62,34 @@ def foreign_entries(folder: Path, ours: Callable[[Path], bool]) -> list[str]:
         if path.is_symlink() or not ours(relative):
             found.append(str(relative))
     return found
+
+
+def check_replaceable(out: Path, overwrite: bool, what: str, marked: Callable[[Path], bool], ours: Callable[[Path], bool],
+                      writer: str, error: type[Exception] = DatasetError) -> None:
+    """``error`` when ``out`` may not be (re)placed by a folder weaklfd writes: it exists without ``overwrite``,
+    is not a folder, is not ``what`` (``marked(out)`` false, a non-empty folder), or holds a path ``ours``
+    does not recognise (a user's file, a link). An empty folder may be replaced.
+
+    Args:
+        what: the kind of folder and its marker, for the message ("a dataset folder (no README.md)").
+        marked: whether the folder carries the marker of its kind.
+        ours: whether a relative path inside it is one the writer writes (:func:`foreign_entries`).
+        writer: who writes such folders, for the message ("dataset build", "export").
+    """
+    if not out.exists():
+        return
+    if not overwrite:
+        raise error(f"{out} exists; pass --overwrite to replace it")
+    if not out.is_dir():
+        raise error(f"{out} exists and is not a folder; refusing to replace it")
+    if not any(out.iterdir()):
+        return
+    if not marked(out):
+        raise error(f"{out} exists and is not {what}; refusing to replace it")
+    foreign = foreign_entries(out, ours)
+    if foreign:
+        raise error(f"{out} holds {foreign[0]}, which no {writer} writes; refusing to replace the folder "
+                    "(move it away or choose another --out)")
 
 
 @contextmanager

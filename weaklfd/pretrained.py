@@ -45,7 +45,7 @@ from safetensors import SafetensorError
 from safetensors.torch import load_file, save_file
 
 from datamodules.datamodule import load_local
-from datamodules.staging import foreign_entries, staged_folder
+from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import validate_dataset_dir
 from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
@@ -524,25 +524,17 @@ def _export_entry(relative: Path) -> bool:
 def _check_export_target(out_dir: Path, overwrite: bool) -> None:
     """PretrainedError when ``out_dir`` may not be (re)placed by an export: it exists without
     ``overwrite``, is not an export folder, or holds files an export does not write."""
-    if not out_dir.exists():
-        return
-    if not overwrite:
-        raise PretrainedError(f"{out_dir} exists; pass --overwrite to replace it")
-    if not out_dir.is_dir():
-        raise PretrainedError(f"{out_dir} exists and is not a folder; refusing to replace it")
-    if not any(out_dir.iterdir()):
-        return
+    check_replaceable(out_dir, overwrite, f"a weaklfd export folder (no {CONFIG_FILE} of format {FORMAT!r})", _is_export,
+                      _export_entry, "export", PretrainedError)
+
+
+def _is_export(folder: Path) -> bool:
+    """Whether ``folder`` holds an export's ``config.json`` (strict JSON of the export format)."""
     try:
-        config = read_json_file(out_dir / CONFIG_FILE, CONFIG_FILE)
+        config = read_json_file(folder / CONFIG_FILE, CONFIG_FILE)
     except WeakLFDError:
-        config = None
-    if not isinstance(config, dict) or config.get("format") != FORMAT:
-        raise PretrainedError(f"{out_dir} exists and is not a weaklfd export folder (no {CONFIG_FILE} of format "
-                              f"{FORMAT!r}); refusing to replace it")
-    foreign = foreign_entries(out_dir, _export_entry)
-    if foreign:
-        raise PretrainedError(f"{out_dir} holds {foreign[0]}, which no export writes; refusing to replace the folder "
-                              "(move it away or choose another --out)")
+        return False
+    return isinstance(config, dict) and config.get("format") == FORMAT
 
 
 def _write_export(model: "WeakLabelModel", stage: Path, dtype: str, recipe: Path | None, scenes: list, check_num: int,

@@ -16,24 +16,10 @@ import argparse
 
 from rich.console import Console
 
+from weaklfd.commands import bounded_int
+
 # upper bounds: far above any useful run, low enough that a typo is refused rather than run for hours
 MAX_STEPS, MAX_WARMUP, MAX_REPEATS, MAX_NUM = 10_000, 1_000, 100, 100_000
-
-
-def bounded(minimum: int, maximum: int):
-    """An argparse type: an integer from ``minimum`` to ``maximum``, else a usage error naming the range."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or not minimum <= value <= maximum:
-            raise argparse.ArgumentTypeError(f"must be an integer from {minimum} to {maximum}, got {text!r}")
-        return value
-
-    parse.__name__ = "integer"
-    return parse
 
 
 def _data(p: argparse.ArgumentParser, built: bool = True) -> None:
@@ -47,11 +33,11 @@ def _task(p: argparse.ArgumentParser) -> None:
 
 def _counts(p: argparse.ArgumentParser, steps: int, warmup: int | None = None, repeats: int | None = None,
             steps_help: str = "timed steps per run") -> None:
-    p.add_argument("--steps", type=bounded(1, MAX_STEPS), default=steps, help=f"{steps_help} (default: %(default)s)")
+    p.add_argument("--steps", type=bounded_int(1, MAX_STEPS), default=steps, help=f"{steps_help} (default: %(default)s)")
     if warmup is not None:
-        p.add_argument("--warmup", type=bounded(0, MAX_WARMUP), default=warmup, help="untimed steps first (default: %(default)s)")
+        p.add_argument("--warmup", type=bounded_int(0, MAX_WARMUP), default=warmup, help="untimed steps first (default: %(default)s)")
     if repeats is not None:
-        p.add_argument("--repeats", type=bounded(1, MAX_REPEATS), default=repeats,
+        p.add_argument("--repeats", type=bounded_int(1, MAX_REPEATS), default=repeats,
                        help="interleaved runs of each; the medians are reported (default: %(default)s)")
 
 
@@ -77,25 +63,25 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     e = which.add_parser("eval", help="seconds of the full single-label protocol; FK throughput vs pytorch-kinematics")
     _data(e, built=False)
     e.add_argument("--ckpt", default=None, help="a dabbing checkpoint (default: a fresh model; the cost does not depend on weights)")
-    e.add_argument("--num", type=bounded(1, MAX_NUM), default=1000,
+    e.add_argument("--num", type=bounded_int(1, MAX_NUM), default=1000,
                    help="samples per test scene and label (paper: 1000; default: %(default)s)")
     e.set_defaults(run=_eval)
     b = which.add_parser("build", help="seconds to build both datasets")
-    b.add_argument("--repeats", type=bounded(1, MAX_REPEATS), default=3, help="builds; the median is reported (default: %(default)s)")
+    b.add_argument("--repeats", type=bounded_int(1, MAX_REPEATS), default=3, help="builds; the median is reported (default: %(default)s)")
     b.set_defaults(run=_build)
     lo = which.add_parser("load", help="a short fit and the single-label protocol alone and beside a 2-thread CPU load, "
                           "with the project's thread policy and with torch's defaults")
     _data(lo)
     lo.add_argument("--recipe", default="recipes/vae_weak.yaml", help="the recipe whose model is fitted (default: %(default)s)")
     _counts(lo, steps=20, warmup=5, repeats=3, steps_help="timed fit steps per run")
-    lo.add_argument("--num", type=bounded(1, MAX_NUM), default=100,
+    lo.add_argument("--num", type=bounded_int(1, MAX_NUM), default=100,
                     help="evaluation samples per test scene and label (bench eval's protocol has 1000; default: %(default)s)")
     lo.add_argument("--modes", nargs="+", default=["weaklfd", "default"], choices=("weaklfd", "default"),
                     help="thread settings to measure: weaklfd (passive OpenMP wait, threads from the available cores), "
                     "default (torch's and OpenMP's own) (default: both)")
-    lo.add_argument("--threads", type=bounded(1, 1024), default=None,
+    lo.add_argument("--threads", type=bounded_int(1, 1024), default=None,
                     help="torch threads in the weaklfd mode (default: the cores this process may use)")
-    lo.add_argument("--load-threads", type=bounded(1, 1024), default=2, help="threads of the matmul load (default: %(default)s)")
+    lo.add_argument("--load-threads", type=bounded_int(1, 1024), default=2, help="threads of the matmul load (default: %(default)s)")
     lo.add_argument("--out", default=None, help="also write the results as JSON to this file (default: none)")
     lo.set_defaults(run=_load)
 

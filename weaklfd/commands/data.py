@@ -24,6 +24,7 @@ from rich.table import Table
 from weaklfd.console import cli_console
 
 from weaklfd.atomic import atomic_files
+from weaklfd.commands import bounded_int
 from weaklfd.errors import DatasetError
 from weaklfd.limits import MAX_DEMOS_PER_LABEL
 from weaklfd.schema import COOCCURRENCES, TASKS, VARIABILITIES
@@ -40,21 +41,6 @@ def seed_type(text: str) -> int:
     if not 0 <= value < 2**32:
         raise argparse.ArgumentTypeError(f"seed must be an integer from 0 to {2**32 - 1}, got {value}")
     return value
-
-
-def bounded_int(low: int, high: int):
-    """argparse type of a count: an integer from ``low`` to ``high`` (the limit named in the error)."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be an integer from {low} to {high}, got {value}")
-        return value
-
-    return parse
 
 
 def _summary(path: Path, seconds: float, verb: str) -> None:

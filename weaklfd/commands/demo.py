@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from weaklfd.commands.data import bounded_int
+from weaklfd.commands import bounded_int
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:

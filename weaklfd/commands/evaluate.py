@@ -20,25 +20,6 @@ from rich.table import Table
 from weaklfd.console import cli_console
 
 
-def count(text: str, flag: str, minimum: int = 1, maximum: int | None = None) -> int:
-    """An integer option read from its text; one clear error line (WeakLFDError) otherwise.
-
-    Checked here rather than by an argparse ``type`` so the error is one line, not usage + error.
-    """
-    from weaklfd.errors import WeakLFDError
-
-    what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-    if maximum is not None:
-        what = f"an integer from {minimum} to {maximum}"
-    try:
-        value = int(str(text).strip())
-    except ValueError:
-        raise WeakLFDError(f"{flag} must be {what}, got {text!r}") from None
-    if value < minimum or (maximum is not None and value > maximum):
-        raise WeakLFDError(f"{flag} must be {what}, got {value}")
-    return value
-
-
 def add_parser(verbs: argparse._SubParsersAction) -> None:
     p = verbs.add_parser("evaluate", help="heuristic accuracy of generated trajectories, disentanglement; metrics.json")
     p.add_argument("--ckpt", required=True, help="a weaklfd checkpoint (.ckpt) or an export folder (weaklfd export, e.g. models/dabbing)")
@@ -110,9 +91,9 @@ def print_tables(result: dict, console: Console) -> None:
 def run(args: argparse.Namespace) -> int:
     from weaklfd.evaluation import evaluate_model
 
-    from weaklfd.limits import MAX_EVALUATE
+    from weaklfd.limits import MAX_EVALUATE, check_count
 
-    num, seed = count(args.num, "--num", maximum=MAX_EVALUATE), count(args.seed, "--seed", minimum=0, maximum=2**32 - 1)
+    num, seed = check_count(args.num, "--num", MAX_EVALUATE), check_count(args.seed, "--seed", 2**32 - 1, minimum=0)
     console = cli_console()
     progress = Progress(
         TextColumn("evaluate"), BarColumn(), MofNCompleteColumn(), TextColumn("trajectories"),

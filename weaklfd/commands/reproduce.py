@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from weaklfd.commands.evaluate import count
+from weaklfd.limits import check_count
 
 
 def add_parser(verbs: argparse._SubParsersAction) -> None:
@@ -53,12 +53,12 @@ def run(args: argparse.Namespace) -> int:
     seed_max = 2**32 - 1
 
     console = Console(soft_wrap=True)  # log paths stay on one line
-    jobs = count(args.jobs, "--jobs", maximum=64)
-    threads = count(args.threads, "--threads", maximum=1024) if args.threads is not None else max(1, (os.cpu_count() or 1) // jobs)
+    jobs = check_count(args.jobs, "--jobs", 64)
+    threads = check_count(args.threads, "--threads", 1024) if args.threads is not None else max(1, (os.cpu_count() or 1) // jobs)
     reproduce(
-        task=args.task, out=args.out or f"results/{args.task}", epochs=count(args.epochs, "--epochs", maximum=10_000),
-        seeds=[count(s, "--seeds", minimum=0, maximum=seed_max) for s in args.seeds], variants=args.variants, data=args.data,
-        num=count(args.num, "--num", maximum=MAX_EVALUATE), eval_seed=count(args.eval_seed, "--eval-seed", minimum=0, maximum=seed_max),
+        task=args.task, out=args.out or f"results/{args.task}", epochs=check_count(args.epochs, "--epochs", 10_000),
+        seeds=[check_count(s, "--seeds", seed_max, minimum=0) for s in args.seeds], variants=args.variants, data=args.data,
+        num=check_count(args.num, "--num", MAX_EVALUATE), eval_seed=check_count(args.eval_seed, "--eval-seed", seed_max, minimum=0),
         parallel=jobs,
         threads=threads, recipes_dir=args.recipes, train=not args.no_train, reevaluate=args.reevaluate,
         figures=not args.no_figures, report=lambda line: console.print(line, highlight=False), spread=args.spread,

@@ -15,8 +15,9 @@ checkpoint is read once with ``weights_only=True`` (no pickled code runs, see we
 one process at a time writes a run folder, and a resume (or a validate or test into a run's folder)
 keeps the earlier metrics rows (weaklfd.run_folder); ``--ckpt_path last`` without a logger version
 resumes the newest run of the recipe that has a last.ckpt, and refuses when there is none; a run name
-or version that is not one folder name is refused; predict writes ``predictions.pt`` into its run folder; a rich progress bar with the loss unless ``--trainer.enable_progress_bar
-false``; and a closing summary of where the checkpoints are and the final metrics.
+or version that is not one folder name is refused; predict writes ``predictions.pt`` into its run
+folder; a rich progress bar with the loss unless ``--trainer.enable_progress_bar false``; and a
+closing summary of where the checkpoints are and the final metrics.
 """
 
 from __future__ import annotations

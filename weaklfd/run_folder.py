@@ -138,9 +138,9 @@ def _same_file(lock: Path, fd: int) -> bool:
 
 def _rows_before(text: str, epoch: int, step: int) -> tuple[list[str], list[dict]]:
     """Header and rows of a metrics.csv logged before (epoch, step): the history a checkpoint saw."""
-    reader = csv.DictReader(io.StringIO(text))
+    header, rows = _table(text)
     keep = []
-    for row in reader:
+    for row in rows:
         try:
             row_epoch = int(float(row.get("epoch") or "nan"))
         except ValueError:  # no epoch in this row: keep it by step alone
@@ -151,7 +151,7 @@ def _rows_before(text: str, epoch: int, step: int) -> tuple[list[str], list[dict
             continue
         if row_epoch < epoch or (row_epoch in (epoch, -1) and row_step < step):
             keep.append(row)
-    return list(reader.fieldnames or []), keep
+    return header, keep
 
 
 class MetricsHistory(L.Callback):

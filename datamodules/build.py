@@ -7,6 +7,7 @@ The folder loads offline with ``datasets.load_dataset("weak-label-lfd", "dabbing
     weak-label-lfd/<task>/test-00000-of-00001.parquet
     weak-label-lfd/<task>/stats.json                  per-channel min/max/mean/std over train
     weak-label-lfd/<task>/robot.json                  sampling rate, camera, joints (weaklfd.robot.metadata)
+    weak-label-lfd/<task>/agreement.json              the demonstrators' reference shares (weaklfd.sim.reference)
 
 Everything is written into ``<out>.tmp-<pid>`` and renamed into place only once complete and
 validated, so an interrupted build leaves nothing behind. Command: ``weaklfd data build``.
@@ -32,7 +33,7 @@ from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import CARD_FILE, JOINT_COLUMNS, STATS_FILE, validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError, WeakLFDError
 from weaklfd.robot.metadata import write_metadata
-from weaklfd.schema import JOINT_NAMES, METADATA_FILE, T_STEPS, TASKS, VARIABILITIES, TaskSchema, task_schema
+from weaklfd.schema import JOINT_NAMES, METADATA_FILE, REFERENCE_FILE, REFERENCE_PER_LABEL, T_STEPS, TASKS, VARIABILITIES, TaskSchema, task_schema
 from weaklfd.sim.demonstrations import check_demos_per_label, recording_metadata
 from weaklfd.sim.labels import check_cooccurrence
 
@@ -93,6 +94,7 @@ def write_folder(
     seed: int | None = 0,
     heuristic_thresholds: Mapping[str, Any] | None = None,
     metadata_by_task: Mapping[str, Mapping[str, Any]] | None = None,
+    reference_by_task: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, dict[str, SplitSummary]]:
     """Write parquet files, stats, the robot metadata and the card of already validated splits into ``folder``.
 
@@ -104,8 +106,11 @@ def write_folder(
         heuristic_thresholds: passed to :func:`datamodules.card.render_card`.
         metadata_by_task: task -> the ``robot.json`` content (:mod:`weaklfd.robot.metadata`), written
             beside ``stats.json``; a task without one gets no file.
+        reference_by_task: task -> the demonstrators' reference shares (:mod:`weaklfd.sim.reference`),
+            written as ``agreement.json``; a task without one gets no file.
     """
     metadata_by_task = metadata_by_task or {}
+    reference_by_task = reference_by_task or {}
     summaries: dict[str, dict[str, SplitSummary]] = {}
     for task, splits in splits_by_task.items():
         schema = task_schema(task)
@@ -118,6 +123,9 @@ def write_folder(
         (folder / task / STATS_FILE).write_text(json.dumps(stats, indent=2) + "\n", encoding="utf-8")
         if task in metadata_by_task:
             write_metadata(folder / task, dict(metadata_by_task[task]))
+        if task in reference_by_task:
+            text = json.dumps(reference_by_task[task], indent=2, allow_nan=False) + "\n"
+            (folder / task / REFERENCE_FILE).write_text(text, encoding="utf-8")
     card = render_card(summaries, source=source, seed=seed, heuristic_thresholds=heuristic_thresholds,
                        metadata_by_task=metadata_by_task)
     (folder / CARD_FILE).write_text(card, encoding="utf-8")
@@ -137,7 +145,7 @@ def _dataset_entry(relative: Path) -> bool:
     if len(parts) == 1:
         return parts[0] in (CARD_FILE, ".gitattributes") or parts[0] in TASKS
     return (len(parts) == 2 and parts[0] in TASKS
-            and (parts[1] in (STATS_FILE, METADATA_FILE) or parts[1].endswith(".parquet")))
+            and (parts[1] in (STATS_FILE, METADATA_FILE, REFERENCE_FILE) or parts[1].endswith(".parquet")))
 
 
 def _default_simulate() -> SimulateFn:
@@ -173,6 +181,7 @@ def build_dataset(
     variability: str = "realistic",
     demos_per_label: int | None = None,
     cooccurrence: str = "random",
+    reference_per_label: int = REFERENCE_PER_LABEL,
 ) -> Path:
     """Simulate every task and write the dataset folder.
 
@@ -191,6 +200,8 @@ def build_dataset(
             in ``robot.json`` and the card when given.
         cooccurrence: ``random`` (default) or ``balanced``: how the train demonstrations' unlabelled
             groups are drawn (weaklfd.sim.labels); default simulator only; recorded when balanced.
+        reference_per_label: demonstrations per label of the demonstrators' reference simulation
+            (``<task>/agreement.json``, :mod:`weaklfd.sim.reference`); 0 writes none. Default simulator only.
 
     Returns:
         The folder written.
@@ -233,23 +244,37 @@ def build_dataset(
                 simulate_fn = functools.partial(simulate_fn, cooccurrence=cooccurrence)
     elif demos_per_label is not None or cooccurrence != "random":
         raise DatasetError("demos_per_label and cooccurrence are passed to the default simulator only; give them to your simulate_fn")
+    else:
+        reference_per_label = 0  # the reference is a simulation of the default simulator's demonstrators
+    if reference_per_label:
+        try:
+            check_demos_per_label(reference_per_label)
+        except ValueError as err:
+            raise DatasetError(f"reference: {err}") from None
 
     metadata = {task: recording_metadata(task, variability, cooccurrence) for task in tasks}
     if demos_per_label is not None:
         for task in tasks:
             metadata[task]["demos_per_label"] = demos_per_label
     bar = Progress(
-        TextColumn("{task.description:>8}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        TextColumn("{task.description:>17}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=Console(stderr=True), disable=not progress,
     )
     with staged_folder(out, lambda target: check_target(target, overwrite)) as tmp, bar:
-        splits_by_task = {}
+        splits_by_task, references = {}, {}
         for task in tasks:
             schema = task_schema(task)
             train = schema.num_train if demos_per_label is None else demos_per_label * len(schema.labels)
             bar_id = bar.add_task(task, total=train + schema.test_scenes * len(schema.labels))
             splits_by_task[task] = simulate_task(task, seed, simulate_fn, lambda k, i=bar_id: bar.advance(i, k))
+            if reference_per_label:
+                from weaklfd.sim.reference import reference_agreement
+
+                efforts = channel_stats(splits_by_task[task]["train"])["joint_efforts"]
+                ref_id = bar.add_task(f"{task} reference", total=reference_per_label * len(schema.labels))
+                references[task] = reference_agreement(task, efforts["min"], efforts["max"], seed, variability, cooccurrence,
+                                                       reference_per_label, lambda k, i=ref_id: bar.advance(i, k))
         write_folder(tmp, splits_by_task, source="simulated", seed=seed, heuristic_thresholds=heuristic_thresholds,
-                     metadata_by_task=metadata)
+                     metadata_by_task=metadata, reference_by_task=references)
         validate_dataset_dir(tmp)
     return out

@@ -20,7 +20,6 @@ reconstruction error of those demonstrations.
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from collections.abc import Callable
@@ -37,6 +36,8 @@ from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, chec
 from weaklfd.errors import WeakLFDError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics import heuristics as h
+from weaklfd.metrics.agreement import composition_name, compositions
+from weaklfd.metrics.demonstrators import load_reference
 from weaklfd.metrics.disentanglement import disentanglement_scores
 from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroids
@@ -201,26 +202,51 @@ def single_label_scores(
 @torch.no_grad()
 def composition_scores(
     module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER,
-    **draws,
+    spatial: bool = False, **draws,
 ) -> dict:
     """{"w1 w2 w3": {acc_mean, acc_std, acc_per_scene}}: the share of trajectories generated from a
-    composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it."""
+    composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it. With
+    ``spatial``, the compositions of a spatial label with them ("left hard long fast",
+    :func:`~weaklfd.metrics.agreement.compositions`)."""
     schema = module.schema
-    groups = [schema.group_index(name) for name in COMPOSED_GROUPS[schema.task]]
     out = {}
-    for combo in itertools.product(*(range(len(schema.groups[j].labels)) for j in groups)):
+    for groups, combo in compositions(schema, spatial):
         accs = []
+        key = (7927, *groups, *combo) if spatial else (7919, *combo)  # the three-label draws as they always were
         for k, scene in enumerate(scenes):
             spec = dict(zip(groups, combo))
-            gen = module.generate(scene.image, spec, num, seed=_seed(seed, 7919, k, *combo), sampler=sampler, **draws)
+            gen = module.generate(scene.image, spec, num, seed=_seed(seed, key[0], k, *key[1:]), sampler=sampler, **draws)
             pred = labeler(gen["positions"].double(), gen["efforts"], scene.landmarks[None].expand(num, -1, -1))
             accs.append(float((pred[:, groups] == torch.tensor(combo)).all(dim=1).float().mean()))
             if progress:
                 progress(num)
         mean, std = _mean_std(accs)
-        name = " ".join(schema.groups[j].labels[l] for j, l in zip(groups, combo))
-        out[name] = {"acc_mean": mean, "acc_std": std, "acc_per_scene": accs}
+        out[composition_name(schema, groups, combo)] = {"acc_mean": mean, "acc_std": std, "acc_per_scene": accs}
     return out
+
+
+def ratio(acc: float | None, share: float | None) -> float | None:
+    """Model / demonstrators: a generated label's accuracy over the demonstrators' own agreement on it (None where
+    either is unknown or the demonstrators never agree)."""
+    if acc is None or share is None or share <= 0 or not math.isfinite(acc):
+        return None
+    return float(acc) / float(share)
+
+
+def with_reference(entries: dict, shares: dict) -> dict:
+    """``entries`` ({name: {acc_mean, ...}}) with each one's ``demonstrators`` share (``shares``: {name: {share,
+    rows}}) and ``ratio`` added, in place; a name the reference lacks gets None."""
+    for name, entry in entries.items():
+        share = (shares.get(name) or {}).get("share")
+        entry["demonstrators"] = share
+        entry["ratio"] = ratio(entry.get("acc_mean"), share)
+    return entries
+
+
+def reference_summary(reference: dict) -> dict:
+    """metrics.json's ``demonstrators``: where the reference comes from and its shares."""
+    keys = ("source", "rows", "per_label", "seed", "variability", "cooccurrence", "labels", "compositions", "composition_spatial")
+    return {k: reference[k] for k in keys if k in reference}
 
 
 def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.ndarray]:
@@ -302,13 +328,30 @@ def reconstruction_mse(module, demos: Demos, codes: torch.Tensor) -> float:
 
 
 # ------------------------------------------------------------------------------- metrics.json
-def work_units(schema: TaskSchema, scenes: int, num: int, samplers: tuple[str, ...] = SAMPLERS) -> int:
+def work_units(schema: TaskSchema, scenes: int, num: int, samplers: tuple[str, ...] = SAMPLERS, workspace: bool = False) -> int:
     """Trajectories the evaluation generates (for a progress bar's total); with the ``mixture``
-    sampler among ``samplers`` the single labels are generated twice."""
+    sampler among ``samplers`` the single labels are generated twice; ``workspace``: and the workspace scenes'."""
     combos = math.prod(len(schema.groups[schema.group_index(g)].labels) for g in COMPOSED_GROUPS[schema.task])
     spatial = sum(len(g.labels) for g in schema.groups if g.modality == SPATIAL)
     singles = len(schema.labels) * (2 if "mixture" in samplers else 1)
-    return scenes * num * (singles + combos * len(samplers) + spatial)
+    units = scenes * num * (singles + combos * len(samplers) + spatial + len(compositions(schema, spatial=True)))
+    if workspace:
+        from weaklfd.sim.workspace import workspace_scenes
+
+        units += len(workspace_scenes(schema.task)) * num * spatial
+    return units
+
+
+def is_simulated(data: str | Path, task: str) -> bool:
+    """Whether a dataset folder's task was built by weaklfd's simulator (its ``robot.json`` names the simulated
+    demonstrators' variability); imported recordings' scenes are not the simulator's."""
+    from weaklfd.schema import METADATA_FILE
+
+    file = Path(data) / task / METADATA_FILE
+    try:
+        return file.is_file() and "variability" in json.loads(file.read_text())
+    except (OSError, ValueError):
+        return False
 
 
 def available_samplers(module) -> tuple[str, ...]:
@@ -384,16 +427,31 @@ def evaluate_model(
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
     labeler = make_labeler(module)
+    reference = load_reference(data, schema.task)  # before minutes of generation: a damaged one is refused now
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)
     train = load_demos(data, schema, "train", module.channel_min, module.channel_max)
     scenes = held_out_scenes(test, schema)
     samplers = available_samplers(module)
+    simulated = is_simulated(data, schema.task)
     if on_start:
-        on_start(work_units(schema, len(scenes), num, samplers))
+        on_start(work_units(schema, len(scenes), num, samplers, workspace=simulated))
     single = single_label_scores(module, labeler, scenes, num, seed, progress, **draws)
     # single labels drawn by a sampler other than Algorithm 1 (the Gaussian samplers all draw one label so)
     single_by_sampler = {"mixture": single_label_scores(module, labeler, scenes, num, seed, progress, sampler="mixture", **draws)} if "mixture" in samplers else {}
     by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in samplers}
+    spatial = composition_scores(module, labeler, scenes, num, seed, progress, spatial=True, **draws)
+    workspace = None
+    if simulated:  # the workspace scenes are the simulator's renders: they stand for a simulated build's scenes only
+        from weaklfd.metrics.workspace import workspace_scores
+        from weaklfd.sim.workspace import workspace_scenes
+
+        workspace = workspace_scores(module, labeler, workspace_scenes(schema.task), num, seed, progress, **draws)
+    with_reference(single, reference["labels"])
+    for entries in single_by_sampler.values():
+        with_reference(entries, reference["labels"])
+    for entries in by_sampler.values():
+        with_reference(entries, reference["compositions"])
+    with_reference(spatial, reference.get("composition_spatial") or {})
     following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, **draws)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]
@@ -415,6 +473,9 @@ def evaluate_model(
         "sampler": DEFAULT_SAMPLER,
         "composition_by_sampler": by_sampler,
         "composition_groups": list(COMPOSED_GROUPS[schema.task]),
+        "composition_spatial": spatial,
+        "demonstrators": reference_summary(reference),
+        "workspace": workspace,  # None: not a simulated build
         "scene_following": following,
         "image_code_std": image_code_std(module, train),
         "disentanglement": scores,

@@ -23,6 +23,8 @@ METADATA_FILE = "robot.json"  # <dataset>/<task>/robot.json: sampling rate, came
 VARIABILITIES = ("realistic", "clean")  # how much the simulated demonstrators vary; the first is the default
 COOCCURRENCES = ("random", "balanced")  # how a simulated demonstration's unlabelled groups are drawn (weaklfd.sim.labels)
 # the groups composed in the compositional experiment (paper: the three effort groups of dabbing)
+REFERENCE_FILE = "agreement.json"  # <dataset>/<task>/agreement.json: the demonstrators' reference (weaklfd.sim.reference)
+REFERENCE_PER_LABEL = 50  # demonstrations per label of a build's reference simulation
 COMPOSED_GROUPS: dict[str, tuple[str, ...]] = {"dabbing": ("force", "duration", "speed"), "pouring": ("cup", "side", "amount")}
 
 JOINT_NAMES: tuple[str, ...] = (

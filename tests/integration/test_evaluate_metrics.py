@@ -58,6 +58,32 @@ def test_metrics_json_has_its_documented_shape(metrics, dataset_dir):
     assert m["spread"] == 1.0 and all(r["variety"] > 0 for r in m["single"].values())
 
 
+def test_every_label_and_composition_stands_beside_the_demonstrators(metrics, dataset_dir):
+    m, _ = metrics
+    reference = json.loads((dataset_dir / "dabbing" / "agreement.json").read_text())
+    assert m["demonstrators"]["source"] == reference["source"] and m["demonstrators"]["per_label"] == 10
+    spatial = m["composition_spatial"]
+    assert len(spatial) == 32 and "left hard long fast" in spatial and "behind soft short slow" in spatial
+    parts = [(m["single"], "labels"), (m["composition"], "compositions"), (spatial, "composition_spatial")]
+    parts += [(entries, "compositions") for entries in m["composition_by_sampler"].values()]
+    for entries, part in parts:
+        for name, r in entries.items():
+            share = reference[part][name]["share"]
+            assert r["demonstrators"] == share
+            assert r["ratio"] == (None if not share else pytest.approx(r["acc_mean"] / share))
+            assert len(r["acc_per_scene"]) == 5
+
+
+def test_workspace_scores_cover_the_workspace_scenes(metrics):
+    m, _ = metrics
+    w = m["workspace"]
+    assert w["scenes"] == len(w["scene_ids"]) >= 30 and w["num"] == 3
+    assert set(w["spatial"]) == {"left", "right", "front", "behind"} and set(w["slope"]) == {"u", "v"}
+    for r in w["spatial"].values():
+        assert len(r["acc_per_scene"]) == w["scenes"] and r["worst_scene"] == min(r["acc_per_scene"])
+        assert r["share_on_side"] == pytest.approx(r["acc_mean"]) and r["worst_scene_id"] in w["scene_ids"]
+
+
 def test_spread_zero_draws_every_label_s_typical_trajectory(smoke_ckpt, dataset_dir):
     from weaklfd.evaluation import evaluate_model
 

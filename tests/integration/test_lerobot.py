@@ -25,7 +25,7 @@ from weaklfd.schema import JOINT_NAMES, task_schema
 @pytest.fixture(scope="module")
 def source(tmp_path_factory):
     datasets.disable_progress_bars()
-    return build_dataset(tmp_path_factory.mktemp("lerobot") / "lfd", seed=0, tasks=("dabbing",), demos_per_label=1,
+    return build_dataset(tmp_path_factory.mktemp("lerobot") / "lfd", seed=0, tasks=("dabbing",), demos_per_label=1, reference_per_label=0,
                          progress=False)
 
 

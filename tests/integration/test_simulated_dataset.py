@@ -89,7 +89,8 @@ def clean_dataset_dir(tmp_path_factory):
     """Both tasks with tidy demonstrators (``--variability clean``), seed 0."""
     from datamodules.build import build_dataset
 
-    return build_dataset(tmp_path_factory.mktemp("clean") / "weak-label-lfd", seed=0, progress=False, variability="clean")
+    return build_dataset(tmp_path_factory.mktemp("clean") / "weak-label-lfd", seed=0, progress=False, variability="clean",
+                         reference_per_label=0)
 
 
 @pytest.mark.slow  # a second full build (~40 s); tests/unit/test_label_accuracy.py checks clean train rows by default

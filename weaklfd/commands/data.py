@@ -27,7 +27,7 @@ from weaklfd.atomic import atomic_files
 from weaklfd.commands import bounded_int
 from weaklfd.errors import DatasetError
 from weaklfd.limits import MAX_DEMOS_PER_LABEL
-from weaklfd.schema import COOCCURRENCES, TASKS, VARIABILITIES
+from weaklfd.schema import COOCCURRENCES, REFERENCE_PER_LABEL, TASKS, VARIABILITIES
 
 DEFAULT_OUT = "weak-label-lfd"
 
@@ -67,7 +67,7 @@ def build(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     path = build_dataset(args.out, seed=args.seed, tasks=tuple(args.task or TASKS), overwrite=args.overwrite,
                          variability=args.variability, demos_per_label=args.demos_per_label,
-                         cooccurrence=args.cooccurrence)
+                         cooccurrence=args.cooccurrence, reference_per_label=args.reference_per_label)
     _summary(path, time.perf_counter() - start, "built")
     return 0
 
@@ -183,9 +183,10 @@ def agreement(args: argparse.Namespace) -> int:
     table = Table(title=f"{args.task}: heuristic class = demonstrator's intent ({out['rows']} demonstrations)")
     for column in ("", "share", "demonstrations"):
         table.add_column(column, justify="left" if not column else "right")
-    for part in ("groups", "labels", "compositions"):
+    for part, word in (("groups", "group"), ("labels", "label"), ("compositions", "composition"),
+                       ("composition_spatial", "composition")):
         for name, v in out[part].items():
-            table.add_row(f"{part[:-1]} {name}", "-" if v["share"] is None else f"{v['share']:.3f}", str(v["rows"]))
+            table.add_row(f"{word} {name}", "-" if v["share"] is None else f"{v['share']:.3f}", str(v["rows"]))
     cli_console().print(table)
     if args.json is not None:
         write_json(args.json, {"data": str(args.dir), "task": args.task, **out})
@@ -214,6 +215,9 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--cooccurrence", choices=COOCCURRENCES, default=COOCCURRENCES[0],
                    help="how a train demonstration's unlabelled groups are drawn: random (default, as demonstrators "
                         "would) or balanced (an experiment: each label's demonstrations cover the other labels evenly)")
+    p.add_argument("--reference-per-label", type=bounded_int(0, MAX_DEMOS_PER_LABEL), default=REFERENCE_PER_LABEL, metavar="N",
+                   help=f"demonstrations per label of the demonstrators' reference, a separate simulation judged by the "
+                        f"heuristics into <task>/agreement.json, 0 .. {MAX_DEMOS_PER_LABEL} (default {REFERENCE_PER_LABEL}; 0: none)")
     p.set_defaults(run=build)
 
     p = actions.add_parser("import", help="package recordings: raw folders (datamodules/RAW_LAYOUT.md), ROS bags or a LeRobot dataset")

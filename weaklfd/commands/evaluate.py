@@ -47,21 +47,33 @@ def print_tables(result: dict, console: Console) -> None:
     table.add_column("accuracy (mean)", justify="right")
     table.add_column("std over scenes", justify="right")
     table.add_column("MAE misclassified (norm. px)", justify="right")
+    table.add_column("demonstrators", justify="right")
+    table.add_column("ratio", justify="right")
     mixture = (result.get("single_by_sampler") or {}).get("mixture", {})
     if mixture:
         table.add_column("mixture sampler", justify="right")
     for label, r in result["single"].items():
         mae = r["mae"]
-        cells = [label, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", "-" if mae is None else f"{mae:.3f}"]
+        cells = [label, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", "-" if mae is None else f"{mae:.3f}", *_reference_cells(r)]
         table.add_row(*cells, *([f"{mixture[label]['acc_mean']:.3f}"] if mixture else []))
     console.print(table)
     comp = Table(title=f"compositions ({' '.join(result['composition_groups'])}): all composed heuristic labels match")
     comp.add_column(" ".join(result["composition_groups"]))
-    comp.add_column("accuracy (mean)", justify="right")
-    comp.add_column("std over scenes", justify="right")
+    for name in ("accuracy (mean)", "std over scenes", "demonstrators", "ratio"):
+        comp.add_column(name, justify="right")
     for name, r in result["composition"].items():
-        comp.add_row(name, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}")
+        comp.add_row(name, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", *_reference_cells(r))
     console.print(comp)
+    spatial = result.get("composition_spatial") or {}
+    if spatial:
+        console.print(_spatial_table(spatial, result["composition"]))
+    reference = result.get("demonstrators") or {}
+    if reference.get("source"):
+        console.print(f"demonstrators: the heuristics' agreement with the demonstrators' intent, from {reference['source']}; "
+                      f"ratio: model / demonstrators (1: as often as the demonstrators)")
+    workspace = result.get("workspace")
+    if workspace:
+        console.print(_workspace_table(workspace))
     by_sampler = result.get("composition_by_sampler") or {}
     if by_sampler:
         samplers = Table(title=f"compositions by sampler (default: {result.get('sampler')}): mean and min over the combinations")
@@ -86,6 +98,44 @@ def print_tables(result: dict, console: Console) -> None:
     console.print(dis)
     purity = ", ".join(f"{g} {'-' if v is None or v != v else f'{v:.2f}'}" for g, v in d["axis_purity"].items())
     console.print(f"axis purity (share of the aligned axis' information about its own group): {purity}")
+
+
+def _reference_cells(entry: dict) -> list[str]:
+    """The demonstrators' share and the ratio model / demonstrators of a metrics entry ("-" where unknown)."""
+    share, ratio = entry.get("demonstrators"), entry.get("ratio")
+    return ["-" if share is None else f"{share:.3f}", "-" if ratio is None else f"{ratio:.2f}"]
+
+
+def _spatial_table(spatial: dict, compositions: dict) -> Table:
+    """The four-label compositions as a grid: a row per spatial label, a column per composition, each cell the
+    ratio model / demonstrators (the accuracies are in metrics.json's ``composition_spatial``)."""
+    table = Table(title="compositions with a spatial label: ratio model / demonstrators")
+    table.add_column("")
+    for name in compositions:
+        table.add_column(name.replace(" ", "\n"), justify="right")
+    rows: dict[str, list[str]] = {}
+    for name, r in spatial.items():
+        head = name.split(" ", 1)[0]
+        rows.setdefault(head, []).append("-" if r.get("ratio") is None else f"{r['ratio']:.2f}")
+    for head, cells in rows.items():
+        table.add_row(head, *cells)
+    return table
+
+
+def _workspace_table(workspace: dict) -> Table:
+    """Each spatial label over the workspace scenes: mean accuracy, pooled share, worst scene; the slope in the title."""
+    slope = workspace["slope"]
+    table = Table(title=f"workspace: {workspace['scenes']} held-out scenes over the whole workspace, {workspace['num']} samples each; "
+                        f"slope of the generated point against the object u {_num(slope['u'])}, v {_num(slope['v'])} (1: follows)")
+    for name in ("label", "accuracy (mean)", "on its side (all draws)", "worst scene", "worst scene id"):
+        table.add_column(name, justify="left" if name == "label" else "right")
+    for label, r in workspace["spatial"].items():
+        table.add_row(label, _num(r["acc_mean"], 3), _num(r["share_on_side"], 3), _num(r["worst_scene"], 3), str(r["worst_scene_id"]))
+    return table
+
+
+def _num(value, digits: int = 2) -> str:
+    return "-" if value is None or value != value else f"{value:.{digits}f}"
 
 
 def run(args: argparse.Namespace) -> int:

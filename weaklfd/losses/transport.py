@@ -1,4 +1,4 @@
-"""The dab and the press moved to another scene (dabbing; not in the paper).
+"""The dab, the press and the pour moved to another scene (not in the paper).
 
 Each demonstration's posterior mean is decoded with another demonstration's image code (a random permutation
 of the batch, which may leave a row its own). With one demonstration per scene the decoder could take where and
@@ -8,10 +8,13 @@ detached everywhere here, in the posterior too: with that path open the scene lo
 
 from __future__ import annotations
 
+import math
+
 import torch
 
+from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
-from weaklfd.nn.losses import dab_landmarks
+from weaklfd.nn.losses import dab_landmarks, pour_landmarks
 from weaklfd.nn.physics import PhysicsEfforts
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.fast_fk import SerialArmKinematics
@@ -94,3 +97,49 @@ class PressTransport(LossTerm):
         err = (self._physics.contact_force(t["positions"], t["efforts"]) - own_force) / self._physics.force_scale
         press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
+
+
+class PourTransport(LossTerm):
+    """weight * D: as :class:`Transport` for pouring: the transported trajectory's pour point must lie where the
+    row's own pour point lies relative to the cup it poured into (the nearer of the two, by colour), relative to
+    the same-coloured cup of the other scene: which cup, and where at it, come from c.
+
+    Args:
+        weight: the term's weight.
+        rim_z: the cups' rim height (m, base_link), onto which the pour point is dropped (the simulator's 0.80).
+    """
+
+    name = "pour_transport"
+    summary = "pour transported to another scene"
+    tasks = ("pouring",)
+
+    def __init__(self, weight: float = 1.0, rim_z: float = 0.80):
+        super().__init__(weight)
+        if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
+            raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
+        self.rim_z = float(rim_z)
+
+    def init_args(self) -> dict:
+        return {"weight": self.weight, "rim_z": self.rim_z}
+
+    def setup(self, net) -> None:
+        super().setup(net)
+        arm = PR2Arm(dtype=torch.float32)
+        self._geometry = (arm, Kinect2Camera())
+        self._search = SerialArmKinematics(arm)
+
+    def forward(self, step: Step):
+        if len(step.out["i"]) < 2:
+            return [], {}
+        t = transported(step)
+        made = pour_landmarks(t["positions"], *self._geometry, self.rim_z, self._search)
+        with torch.no_grad():
+            own = pour_landmarks(t["own_positions"], *self._geometry, self.rim_z, self._search)
+        cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
+        rows = torch.arange(len(cups))
+        poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,)
+        target = own - cups[rows, poured] + cups[t["perm"], poured]
+        found = torch.isfinite(target).all(-1)
+        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
+        transport = err[found].mean() if found.any() else t["c"].sum() * 0.0
+        return [self.weight * transport], {self.name: transport}

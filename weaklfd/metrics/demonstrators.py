@@ -3,11 +3,18 @@
 A simulated demonstration carries its demonstrator's intent for every concept group
 (``sim_label_<group>``); an imported recording carries only its weak label, which is then the
 intent of its own group (the others unknown, ``-1``, and left out). Judging the demonstrations themselves with the heuristics gives, per group,
-per label and per composition of the composed groups, the share whose heuristic class is the intended
-one. A model that generated exactly the demonstrators' trajectories would score these shares in
-:mod:`weaklfd.evaluation`, so they bound what a generated label can reach on that data (the clean
-build's are all 1; the realistic build's are not). It is a reference, not a bound: a model that
-generates the typical demonstration of a label can beat it.
+per label, per composition of the composed groups and per composition of a spatial label with them
+(``composition_spatial``, dabbing's "left hard long fast"), the share whose heuristic classes are the
+intended ones. A model that generated exactly the demonstrators' trajectories would score these shares in
+:mod:`weaklfd.evaluation`, so they are its reference: ``weaklfd evaluate`` reports every generated label
+and composition beside them, and the ratio model / demonstrators (the clean build's shares are all 1; the
+realistic build's are not). It is a reference, not a bound: a model that generates the typical demonstration
+of a label can beat it.
+
+The reference of a simulated build comes from a larger simulation of the same demonstrators
+(:data:`weaklfd.schema.REFERENCE_PER_LABEL` per label, :mod:`weaklfd.sim.reference`), written by ``weaklfd data build`` as
+``<task>/agreement.json``, so that a composition is not judged on the 5-15 rows a paper-sized build holds of it;
+:func:`load_reference` falls back to the dataset's own rows where that file is absent (imported recordings).
 
 Example:
     >>> out = demonstrator_agreement("weak-label-lfd", "dabbing")  # doctest: +SKIP
@@ -17,7 +24,6 @@ Example:
 
 from __future__ import annotations
 
-import itertools
 import json
 from pathlib import Path
 
@@ -25,14 +31,13 @@ import numpy as np
 import torch
 
 from datamodules.datamodule import load_local
+from weaklfd.errors import DatasetError
+from weaklfd.limits import read_json_file
 from weaklfd.metrics import HeuristicLabeler
+from weaklfd.metrics.agreement import agreement, composition_name, compositions
 from weaklfd.metrics.heuristics import heuristic_geometry
 from weaklfd.robot.metadata import load_metadata
-from weaklfd.schema import COMPOSED_GROUPS, METADATA_FILE, SIM_PREFIX, task_schema
-
-
-def _share(hits: np.ndarray) -> dict:
-    return {"share": float(hits.mean()) if len(hits) else None, "rows": int(len(hits))}
+from weaklfd.schema import METADATA_FILE, REFERENCE_FILE, SIM_PREFIX, TaskSchema, task_schema
 
 
 def demonstrator_agreement(path: str | Path, task: str, splits: tuple[str, ...] = ("train", "test")) -> dict:
@@ -44,9 +49,7 @@ def demonstrator_agreement(path: str | Path, task: str, splits: tuple[str, ...] 
         splits: the splits pooled.
 
     Returns:
-        ``{"rows", "groups": {group: {share, rows}}, "labels": {label: {share, rows}},
-        "compositions": {"w1 w2 w3": {share, rows}}}``: ``share`` is the fraction of the demonstrations
-        intended as that label (all labels of the composition) that the heuristics judge so.
+        :func:`~weaklfd.metrics.agreement.agreement`'s dict, and ``source``: which rows were judged.
     """
     schema = task_schema(task)
     stats = json.loads((Path(path) / task / "stats.json").read_text())["joint_efforts"]
@@ -65,16 +68,35 @@ def demonstrator_agreement(path: str | Path, task: str, splits: tuple[str, ...] 
         rows_ = np.arange(len(known))
         known[rows_, weak_group] = np.where(known[rows_, weak_group] < 0, weak_label, known[rows_, weak_group])
         truth.append(known)
-    truth, pred = np.concatenate(truth), np.concatenate(pred)
-    hit = truth == pred  # (N, G)
-    out = {"rows": int(len(truth)), "groups": {}, "labels": {}, "compositions": {}}
-    for j, group in enumerate(schema.groups):
-        out["groups"][group.name] = _share(hit[truth[:, j] >= 0, j])
-        for k, word in enumerate(group.labels):
-            out["labels"][word] = _share(hit[truth[:, j] == k, j])
-    composed = [schema.group_index(name) for name in COMPOSED_GROUPS[task]]
-    for combo in itertools.product(*(range(len(schema.groups[j].labels)) for j in composed)):
-        mask = (truth[:, composed] == np.array(combo)).all(axis=1)
-        name = " ".join(schema.groups[j].labels[k] for j, k in zip(composed, combo))
-        out["compositions"][name] = _share(hit[mask][:, composed].all(axis=1))
-    return out
+    out = agreement(schema, np.concatenate(truth), np.concatenate(pred))
+    return {"source": f"the dataset's own {' and '.join(splits)} rows", **out}
+
+
+def load_reference(path: str | Path, task: str) -> dict:
+    """The demonstrators' reference shares of a dataset folder: its build's ``<task>/agreement.json``
+    (:mod:`weaklfd.sim.reference`) where there is one, else :func:`demonstrator_agreement` of its own rows."""
+    file = Path(path) / task / REFERENCE_FILE
+    if file.is_file():
+        return check_reference(read_json_file(file, "the demonstrators' reference"), task_schema(task), file)
+    return demonstrator_agreement(path, task)
+
+
+def check_reference(reference, schema: TaskSchema, where) -> dict:
+    """``reference`` if it is an agreement dict of ``schema``'s labels and compositions; DatasetError naming the
+    first fault otherwise."""
+    def fault(what: str):
+        raise DatasetError(f"{where}: {what}; rebuild it with weaklfd data build")
+
+    if not isinstance(reference, dict):
+        fault("not a JSON object")
+    expected = {"labels": list(schema.labels), "compositions": [composition_name(schema, g, c) for g, c in compositions(schema)]}
+    for part, names in expected.items():
+        entries = reference.get(part)
+        if not isinstance(entries, dict) or set(entries) != set(names):
+            fault(f"'{part}' should hold {', '.join(names)}")
+    for part in ("labels", "compositions", "composition_spatial"):
+        for name, entry in (reference.get(part) or {}).items():
+            share = entry.get("share") if isinstance(entry, dict) else "missing"
+            if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float)) or not 0 <= share <= 1):
+                fault(f"{part} {name!r}: share should be a number from 0 to 1 or null, got {share!r}")
+    return reference

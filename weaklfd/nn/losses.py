@@ -63,3 +63,18 @@ def dab_landmarks(positions: torch.Tensor, arm, camera, search=None) -> torch.Te
     uv, _ = camera.project(arm.tool_position(positions[torch.arange(len(positions)), lowest]))
     size = torch.tensor([camera.width - 1.0, camera.height - 1.0], dtype=uv.dtype)
     return (uv / size * 2 - 1).to(positions.dtype)
+
+
+def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=None) -> torch.Tensor:
+    """(B, T, 7) joint positions (rad) -> (B, 2) the pour point, as the cup heuristic finds it (the tool at the
+    container's largest tilt, dropped onto the rim height ``rim_z``), in the image in the landmarks' units
+    ([-1, 1]); differentiable in the positions of that step (found without gradient). Arguments as
+    :func:`dab_landmarks`'s."""
+    with torch.no_grad():
+        up = (search or arm).tool_pose(positions.detach())[..., :3, 2]  # (B, T, 3) the container's axis
+        at = up[..., 2].argmin(dim=1)  # the largest tilt from upright
+    point = arm.tool_position(positions[torch.arange(len(positions)), at])
+    point = torch.cat([point[:, :2], torch.full_like(point[:, 2:], rim_z)], dim=1)
+    uv, _ = camera.project(point)
+    size = torch.tensor([camera.width - 1.0, camera.height - 1.0], dtype=uv.dtype)
+    return (uv / size * 2 - 1).to(positions.dtype)

@@ -249,6 +249,7 @@ def simulate(
     variability: str = "realistic",
     demos_per_label: int | None = None,
     cooccurrence: str = "random",
+    images: bool = True,
 ) -> dict[str, dict[str, list]]:
     """Simulate the train and test splits of one task.
 
@@ -270,6 +271,7 @@ def simulate(
         cooccurrence: ``random`` (the default) or ``balanced``: how the train demonstrations' unlabelled
             groups are drawn (:mod:`weaklfd.sim.labels`). Balanced keeps every random stream (scenes,
             factor draws and noise come from the same positions) and the test split as they are.
+        images: render each first frame (False: ``image`` is None, for judging the trajectories only).
     """
     check_variability(variability)
     check_cooccurrence(cooccurrence)
@@ -278,7 +280,7 @@ def simulate(
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # thousands of tiny kinematics ops: extra threads only contend (20x slower on a busy box)
     try:
-        return _simulate(task_schema(task), seed, on_progress, noise, variability, demos_per_label, cooccurrence)
+        return _simulate(task_schema(task), seed, on_progress, noise, variability, demos_per_label, cooccurrence, images)
     finally:
         torch.set_num_threads(threads)
 
@@ -312,6 +314,7 @@ def paper_plan(schema: TaskSchema, seed: int, camera: Kinect2Camera, arm: PR2Arm
 def _simulate(
     schema: TaskSchema, seed: int, on_progress, noise: SimulatorNoise, variability: str, demos_per_label: int | None = None,
     cooccurrence: str = "random",
+    images: bool = True,
 ) -> dict[str, dict[str, list]]:
     task = schema.task
     arm, camera = PR2Arm(), default_camera()
@@ -350,7 +353,7 @@ def _simulate(
             frames = arm.frame_poses(torch.from_numpy(positions[0]), ARM_FRAMES)
             capsules = arm_capsules({k: v.numpy() for k, v in frames.items()}, holding=task == "pouring")
             scene = dataclasses.replace(demo.scene, arm=capsules)
-            image = render(scene, camera, np.random.default_rng([seed, demo.scene_id]))
+            image = render(scene, camera, np.random.default_rng([seed, demo.scene_id])) if images else None
             row = _row(schema, demo_id, demo, positions, efforts, camera, image)
             for key, value in row.items():
                 columns[demo.split].setdefault(key, []).append(value)

@@ -1,8 +1,9 @@
-"""``weaklfd bench train|profile|speedups|eval|build|load``: the project's benchmarks.
+"""``weaklfd bench train|profile|speedups|recipes|eval|build|load``: the project's benchmarks.
 
     weaklfd bench train --data weak-label-lfd --steps 60 --repeats 5
     weaklfd bench profile --steps 40                 # where a training step's time goes
     weaklfd bench speedups --recipe recipes/paper/vae_weak.yaml   # fused Adam + channels-last vs before
+    weaklfd bench recipes --a recipes/vae_weak.yaml --b recipes/paper/vae_weak.yaml   # two recipes' steps, per term
     weaklfd bench eval --num 1000                    # the 50,000-trajectory single-label protocol, FK throughput
     weaklfd bench build --repeats 3
     weaklfd bench load --repeats 3 --out load.json   # fit and eval alone and beside a 2-thread CPU load
@@ -60,6 +61,17 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     sp.add_argument("--recipe", default=None, help="a recipe whose model to time (default: the paper's VAE-weak)")
     _counts(sp, steps=100, warmup=10, repeats=5)
     sp.set_defaults(run=_speedups)
+    rc = which.add_parser("recipes", help="two recipes' training steps interleaved, the ratio a / b, a's step by loss "
+                          "term, the per-epoch extras and the estimated whole-fit ratio")
+    _data(rc)
+    rc.add_argument("--a", default="recipes/vae_weak.yaml", help="the recipe timed and broken down (default: %(default)s)")
+    rc.add_argument("--b", default="recipes/paper/vae_weak.yaml", help="the recipe it is compared with (default: %(default)s)")
+    _counts(rc, steps=100, warmup=120, repeats=5, steps_help="timed steps of each, interleaved")
+    rc.add_argument("--breakdown-steps", type=bounded_int(1, MAX_STEPS), default=8,
+                    help="fixed batches of the per-term breakdown, timed --repeats times (default: %(default)s)")
+    rc.add_argument("--epochs", type=bounded_int(1, MAX_STEPS), default=100, help="epochs of the estimated fit (default: %(default)s)")
+    rc.add_argument("--out", default=None, help="also write the results as JSON to this file (default: none)")
+    rc.set_defaults(run=_recipes)
     e = which.add_parser("eval", help="seconds of the full single-label protocol; FK throughput vs pytorch-kinematics")
     _data(e, built=False)
     e.add_argument("--ckpt", default=None, help="a dabbing checkpoint (default: a fresh model; the cost does not depend on weights)")
@@ -123,6 +135,38 @@ def _speedups(args: argparse.Namespace) -> int:
         runs = ", ".join(f"{1000 * t:.1f}" for t in r["cpu_runs"][name])
         console.print(f"{what:36s} median {1000 * r['cpu_s'][name]:.2f} ms CPU/step, wall {1000 * r['wall_s'][name]:.2f}  (CPU runs: {runs})")
     console.print(f"ratio project / reference (CPU): {r['ratio']:.3f}; losses agree to {r['loss_max_rel_diff']:.1e} (max relative difference over a run)")
+    return 0
+
+
+def _recipes(args: argparse.Namespace) -> int:
+    from weaklfd.bench import bench_recipes
+    from weaklfd.evaluation import write_json
+
+    r = bench_recipes(args.a, args.b, args.data, args.steps, args.warmup, args.breakdown_steps, args.repeats, args.epochs)
+    console = Console(soft_wrap=True)
+    out = lambda line: console.print(line, highlight=False)  # noqa: E731
+    out(f"{r['steps']} steps of each after {r['warmup']}, interleaved; torch threads {r['threads']}; CPU ms per step (wall)")
+    for k in ("a", "b"):
+        out(f"  {k}: {r['recipes'][k]:32s} {1000 * r['step_cpu_s'][k]:7.2f} ({1000 * r['step_wall_s'][k]:.2f})")
+    out(f"step ratio a / b: {r['ratio']:.3f}")
+    d = r["breakdown"]
+    out(f"a's step by loss term ({1000 * d['full_s']:.2f} ms forward + backward, no optimiser): forward, total (step minus the step without it)")
+    for name, share in d["share_s"].items():
+        fwd = d["forward_s"].get(name)
+        out(f"  {name:30s} {'' if fwd is None else f'{1000 * fwd:7.2f}':>7s}  {1000 * share:7.2f}")
+    for name in ("reconstruction", "latent_regularization", "weak_labels"):
+        if name in d["forward_s"]:
+            out(f"  {name:30s} {1000 * d['forward_s'][name]:7.2f}  (forward)")
+    out("per-epoch extras, CPU s per epoch:")
+    for k in ("a", "b"):
+        out(f"  {k}: " + ", ".join(f"{n} {t:.2f}" for n, t in r["extras_s"][k].items()))
+    for k in ("a", "b"):
+        out(f"estimated fit {k}: {r['epochs']} x ({r['steps_per_epoch'][k]} x {1000 * r['step_cpu_s'][k]:.1f} ms + "
+            f"{sum(r['extras_s'][k].values()):.2f} s) = {r['fit_s'][k]:.0f} s")
+    out(f"estimated whole-fit ratio a / b: {r['fit_ratio']:.3f}")
+    if args.out:
+        write_json(args.out, r)
+        out(f"wrote {args.out}")
     return 0
 
 

@@ -3,6 +3,13 @@
 Pooling: a variant's accuracy mean and std are over every (seed, test scene) pair of its runs (the
 paper: over the 5 test images of one training); its landmark MAE is the mean over all misclassified
 trajectories of all runs; a disentanglement score's mean and std are over the seeds.
+
+The demonstrators' reference (``demonstrators`` of a run's metrics.json: the heuristics' agreement with the
+intent of a simulation of the same demonstrators) is the same data for every run of a study: the summary records
+the first run's once, and every pooled label and composition gets its ``demonstrators`` share and ``ratio``
+(pooled accuracy / share). The workspace scores (``workspace``, simulated builds only) pool per spatial label
+over the runs that have them: accuracy over every (seed, workspace scene), the share on the asked side over
+every draw, the worst scene of any seed, and the slopes' mean and std over the seeds.
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from weaklfd.conditioning import PAPER_DRAWS, SAMPLERS, changed_draws
-from weaklfd.evaluation import read_metrics, write_atomic, write_json
+from weaklfd.evaluation import ratio, read_metrics, write_atomic, write_json
 from weaklfd.figures import study_figures
 from weaklfd.provenance import PAPER_NAMES, VARIANTS
 from weaklfd.schema import task_schema
@@ -38,35 +45,87 @@ def _mean_std(values: list[float]) -> dict:
     return {"mean": float(arr.mean()), "std": float(arr.std())}
 
 
-def _pool_accuracy(entries: list[dict]) -> dict:
+def _pool_accuracy(entries: list[dict], share: float | None = None) -> dict:
+    """Accuracy over every (seed, scene) pair of the runs' entries, beside the demonstrators' ``share``."""
     per_scene = [a for e in entries for a in e["acc_per_scene"]]
     arr = np.asarray(per_scene, dtype=np.float64)
-    return {"acc_mean": float(arr.mean()), "acc_std": float(arr.std()), "n": len(per_scene)}
+    mean = float(arr.mean())
+    return {"acc_mean": mean, "acc_std": float(arr.std()), "n": len(per_scene), "demonstrators": share, "ratio": ratio(mean, share)}
 
 
-def pool_runs(metrics: list[dict]) -> dict:
-    """One variant's runs (metrics.json dicts) -> pooled single, composition, disentanglement."""
+def _shares(reference: dict | None, part: str, entries: dict) -> dict[str, float | None]:
+    """{name: the demonstrators' share} of one part of the reference (``labels``, ``compositions``,
+    ``composition_spatial``); where the reference lacks a name, the share a run recorded in its entry."""
+    known = (reference or {}).get(part) or {}
+    return {name: (known.get(name) or {}).get("share", entry.get("demonstrators")) for name, entry in entries.items()}
+
+
+def _pool_entries(runs: list[dict], shares: dict[str, float | None]) -> dict:
+    """{name: pooled accuracy} of a part every run has ({name: entry} per run)."""
+    return {name: _pool_accuracy([r[name] for r in runs], shares.get(name)) for name in runs[0]}
+
+
+def _pool_workspace(metrics: list[dict]) -> dict | None:
+    """The runs' ``workspace`` scores pooled (None where no run has them: imported data, older evaluations)."""
+    spaces = [m["workspace"] for m in metrics if m.get("workspace")]
+    if not spaces:
+        return None
+    spatial = {}
+    for label in spaces[0]["spatial"]:
+        entries = [w["spatial"][label] for w in spaces if label in w["spatial"]]
+        per_scene = [a for e in entries for a in e.get("acc_per_scene") or []]
+        draws = [w["scenes"] * w["num"] for w in spaces if label in w["spatial"]]  # every draw weighs the same
+        worst = min(range(len(entries)), key=lambda k: entries[k]["worst_scene"])
+        spatial[label] = {
+            "acc_mean": float(np.mean(per_scene)) if per_scene else _mean_std([e["acc_mean"] for e in entries])["mean"],
+            "acc_std": float(np.std(per_scene)) if per_scene else None,
+            "share_on_side": float(np.average([e["share_on_side"] for e in entries], weights=draws)),
+            "worst_scene": entries[worst]["worst_scene"], "worst_scene_id": entries[worst]["worst_scene_id"],
+        }
+    per_label = {label: {axis: _mean_std([(w.get("slope_per_label") or {}).get(label, {}).get(axis) for w in spaces]) for axis in "uv"}
+                 for label in spaces[0].get("slope_per_label") or {}}
+    return {
+        "runs": len(spaces), "scenes": spaces[0]["scenes"], "scene_ids": spaces[0].get("scene_ids"), "num": spaces[0]["num"],
+        "spatial": spatial,
+        "slope": {axis: _mean_std([w["slope"][axis] for w in spaces]) for axis in "uv"},
+        "slope_per_label": per_label,
+    }
+
+
+def pool_runs(metrics: list[dict], reference: dict | None = None) -> dict:
+    """One variant's runs (metrics.json dicts) -> pooled single, composition, disentanglement, workspace.
+
+    Args:
+        metrics: the variant's runs.
+        reference: the demonstrators' reference (metrics.json's ``demonstrators``); None: the first run's.
+    """
+    reference = reference if reference is not None else metrics[0].get("demonstrators")
+    label_shares = _shares(reference, "labels", metrics[0]["single"])
     single = {}
     for label in metrics[0]["single"]:
         entries = [m["single"][label] for m in metrics]
-        pooled = _pool_accuracy(entries)
+        pooled = _pool_accuracy(entries, label_shares[label])
         counted = [(e["mae"], e.get("misclassified", 0)) for e in entries if e["mae"] is not None]
         weight = sum(c for _, c in counted)
         pooled["mae"] = sum(v * c for v, c in counted) / weight if weight else None
         single[label] = pooled
-    composition = {name: _pool_accuracy([m["composition"][name] for m in metrics]) for name in metrics[0]["composition"]}
+    combo_shares = _shares(reference, "compositions", metrics[0]["composition"])
+    composition = _pool_entries([m["composition"] for m in metrics], combo_shares)
     by_sampler = {}
     if all("composition_by_sampler" in m for m in metrics):  # metrics.json of older evaluations lack it
         for sampler in metrics[0]["composition_by_sampler"]:
             if not all(sampler in m["composition_by_sampler"] for m in metrics):  # mixture: runs saved without codes
                 continue
-            runs = [m["composition_by_sampler"][sampler] for m in metrics]
-            by_sampler[sampler] = {name: _pool_accuracy([r[name] for r in runs]) for name in runs[0]}
+            by_sampler[sampler] = _pool_entries([m["composition_by_sampler"][sampler] for m in metrics], combo_shares)
     single_by_sampler = {  # single labels drawn by the mixture sampler, where every run has them
-        sampler: {label: _pool_accuracy([m["single_by_sampler"][sampler][label] for m in metrics]) for label in entries}
-        for sampler, entries in (metrics[0].get("single_by_sampler") or {}).items()
+        sampler: _pool_entries([m["single_by_sampler"][sampler] for m in metrics], label_shares)
+        for sampler in metrics[0].get("single_by_sampler") or {}
         if all(sampler in (m.get("single_by_sampler") or {}) for m in metrics)
     }
+    spatial = {}
+    if metrics[0].get("composition_spatial") and all(m.get("composition_spatial") for m in metrics):  # older: none
+        spatial = _pool_entries([m["composition_spatial"] for m in metrics],
+                                _shares(reference, "composition_spatial", metrics[0]["composition_spatial"]))
     following = None
     if all("scene_following" in m for m in metrics):
         following = {k: _mean_std([m["scene_following"][k] for m in metrics]) for k in ("corr", "offset_error")}
@@ -81,6 +140,8 @@ def pool_runs(metrics: list[dict]) -> dict:
         "composition": composition,
         "composition_by_sampler": by_sampler,
         "single_by_sampler": single_by_sampler,
+        "composition_spatial": spatial,
+        "workspace": _pool_workspace(metrics),
         "scene_following": following,
         "disentanglement": dis,
         "reconstruction_mse": _mean_std([m["reconstruction_mse"] for m in metrics]),
@@ -117,6 +178,112 @@ def _label_table(task: str, variants: dict, paper: dict | None, labels: list[str
                 if paper:
                     row.append(_f((theirs or {}).get("mae"), 3))
         lines.append("| " + " | ".join(row) + " |")
+    return lines
+
+
+def _ratio(entry: dict | None) -> str:
+    """``0.72 (0.77x)``: a pooled accuracy and its ratio to the demonstrators' share ("-" where unknown)."""
+    if not entry or entry.get("acc_mean") is None:
+        return "-"
+    r = entry.get("ratio")
+    return f"{entry['acc_mean']:.2f} ({'-' if r is None else f'{r:.2f}x'})"
+
+
+def _ratios(entries: dict) -> list[float]:
+    return [e["ratio"] for e in entries.values() if e.get("ratio") is not None]
+
+
+def _x(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}x"
+
+
+def _share(summary: dict, part: str, section: str, name: str) -> float | None:
+    """The demonstrators' share of a label or composition: the study's reference (``part`` of it), else the first
+    pooled entry (``section`` of a variant) that carries one."""
+    known = ((summary.get("demonstrators") or {}).get(part) or {}).get(name)
+    if known:
+        return known.get("share")
+    entries = [(p.get(section) or {}).get(name) or {} for p in summary["variants"].values()]
+    return next((e["demonstrators"] for e in entries if e.get("demonstrators") is not None), None)
+
+
+def _reference_tables(task: str, summary: dict, labels: list[str]) -> list[str]:
+    """The single labels, the compositions and (dabbing) the compositions of a spatial label against the
+    demonstrators' shares: pooled accuracy (ratio accuracy / share)."""
+    variants = summary["variants"]
+    first = next(iter(variants.values()))
+    combos = list(first["composition"])
+    reference = summary.get("demonstrators") or {}
+    lines = ["", "## Single labels and compositions against the demonstrators", ""]
+    if not any(_ratios(p["single"]) or _ratios(p["composition"]) for p in variants.values()):
+        return lines + ["Not measured: the runs' metrics.json carry no demonstrators' reference (evaluated before it; "
+                        "`weaklfd evaluate` adds it)."]
+    source = f", measured on {reference['source']}: {reference['rows']} demonstrations" if reference.get("source") and reference.get("rows") else ""
+    lines += [
+        f"The demonstrators' share is how often the heuristics agree with the demonstrators' own intent{source}. It is "
+        "the score of a model that copied the demonstrations exactly. Cells: pooled accuracy (ratio accuracy / share); 1.00x scores as "
+        "the demonstrators, above 1 is possible (a model that generates a label's typical demonstration can beat them). "
+        f"Compositions of {' x '.join(summary['composition_groups'])} with the `{summary.get('sampler') or 'default'}` sampler.",
+        "",
+    ]
+    head = ["Model", *[f"`{l}`" for l in labels], *combos, "min ratio labels", "min ratio compositions"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    shares = [_f(_share(summary, "labels", "single", l)) for l in labels]
+    shares += [_f(_share(summary, "compositions", "composition", c)) for c in combos]
+    lines.append("| demonstrators | " + " | ".join(shares) + " | | |")
+    for v, p in variants.items():
+        cells = [_ratio(p["single"].get(l)) for l in labels] + [_ratio(p["composition"].get(c)) for c in combos]
+        low = [_x(min(r)) if r else "-" for r in (_ratios(p["single"]), _ratios(p["composition"]))]
+        lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells + low) + " |")
+    if task != "dabbing":  # pouring's compositions already hold its spatial groups
+        return lines
+    weak = [v for v in variants if v.endswith("_weak")] or list(variants)
+    names = next((list(variants[v]["composition_spatial"]) for v in weak if variants[v].get("composition_spatial")), [])
+    lines += ["", f"### The {len(names) or 'four-label'} compositions of a spatial label with {' x '.join(summary['composition_groups'])}", ""]
+    if not names:
+        return lines + ["Not measured: the runs' metrics.json have no `composition_spatial` (evaluated before it)."]
+    lines += [
+        "The share of trajectories whose four labels all match (the README's example: `left hard long fast`), against "
+        "the demonstrators' share of the same composition: pooled accuracy (ratio).",
+        "",
+        "| composition | demonstrators | " + " | ".join(PAPER_NAME(v) for v in weak) + " |",
+        "|" + "---|" * (len(weak) + 2),
+    ]
+    for name in names:
+        cells = [_ratio((variants[v].get("composition_spatial") or {}).get(name)) for v in weak]
+        lines.append(f"| {name} | {_f(_share(summary, 'composition_spatial', 'composition_spatial', name))} | " + " | ".join(cells) + " |")
+    for what, reduce in (("min ratio", min), ("mean ratio", np.mean)):
+        cells = [_x(float(reduce(r))) if (r := _ratios(variants[v].get("composition_spatial") or {})) else "-" for v in weak]
+        lines.append(f"| **{what}** | | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _workspace_table(summary: dict, spatial: list[str]) -> list[str]:
+    """Per variant and spatial label, the workspace accuracy and worst scene; the slopes."""
+    variants = summary["variants"]
+    lines = ["", "## Workspace: the spatial labels over scenes covering the whole workspace", ""]
+    measured = [p["workspace"] for p in variants.values() if p.get("workspace")]
+    if not measured:
+        return lines + ["Not measured: the runs' metrics.json have no workspace scores (imported data, or evaluated before them)."]
+    lines += [
+        f"{measured[0]['scenes']} held-out scenes on a grid over the workspace (`weaklfd.sim.workspace`), {measured[0]['num']} "
+        "samples per scene and label. Per spatial label: accuracy (mean over seeds and scenes) / the worst scene of any seed. "
+        "Slope: of the generated point against the landmark's pixel position across the scenes (1: it follows the object, "
+        "0: it ignores it), mean over the labels, mean (std) over seeds.",
+        "",
+    ]
+    head = ["Model", *[f"`{l}`" for l in spatial], "slope u", "slope v"]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for v, p in variants.items():
+        w = p.get("workspace") or {}
+        cells = []
+        for label in spatial:
+            e = (w.get("spatial") or {}).get(label)
+            cells.append(f"{_f(e['acc_mean'])} / {_f(e['worst_scene'])}" if e else "-")
+        for axis in "uv":
+            s = (w.get("slope") or {}).get(axis) or {}
+            cells.append(f"{_f(s.get('mean'))} ({_f(s.get('std'))})" if s.get("mean") is not None else "-")
+        lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -260,6 +427,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
             if f:
                 cells = [f"{_f(f[k]['mean'], d)} ({_f(f[k]['std'], d)})" for k, d in (("corr", 2), ("offset_error", 3), ("image_code_std", 3))]
                 lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
+    lines += _reference_tables(task, summary, [l for g in schema.groups for l in g.labels])
+    lines += _workspace_table(summary, spatial)
     lines += [
         "",
         "## Disentanglement against the simulator's ground truth (not measurable in the paper)",
@@ -312,6 +481,7 @@ def write_study(
         return {}
     order = [v for v in VARIANTS if v in per_variant]
     first = per_variant[order[0]][0]
+    reference = next((m["demonstrators"] for v in order for m in per_variant[v] if m.get("demonstrators")), None)
     summary = {
         "task": task,
         "data": "simulated (weaklfd data build), not the paper's recordings",
@@ -323,7 +493,8 @@ def write_study(
         "written": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         **{name: first.get(name, paper) for name, paper in PAPER_DRAWS.items()},
         "sampler": first.get("sampler"),
-        "variants": {v: pool_runs(per_variant[v]) for v in order},
+        "demonstrators": reference,  # the same data for every run: recorded once (None: evaluated before it)
+        "variants": {v: pool_runs(per_variant[v], reference) for v in order},
         "runs": paths,
     }
     if task == "dabbing":

@@ -11,6 +11,12 @@ an export folder's ``config.json`` (architecture, variant, axes, data, recipe) a
                          "dci_informativeness", "axis_purity": {group: value}},
      "reconstruction_mse", "num", "scenes", "seed"}
 
+An evaluation of a build with the demonstrators' reference adds to every label and composition its
+``demonstrators`` share and ``ratio`` (accuracy / share), ``composition_spatial`` (dabbing's compositions of a
+spatial label with force, duration and speed), ``demonstrators`` (where the shares come from) and
+``workspace`` (the spatial labels over scenes covering the workspace; null for imported data): the card shows
+them beside the accuracies and leaves them out for a metrics.json of before them.
+
 Any value may be missing or null: tables show "n/a" and the model-index leaves it out. The YAML
 metadata's ``model-index`` holds every label's accuracy, every composition and every
 disentanglement score, so the Hub shows them as evaluation results.
@@ -54,7 +60,7 @@ VARIANT_TEXT = {
 
 
 SECTIONS = ("model", "data", "environment", "single", "single_by_sampler", "composition", "composition_by_sampler",
-            "scene_following", "disentanglement", "units")
+            "composition_spatial", "demonstrators", "scene_following", "disentanglement", "units")
 
 
 class CardError(WeakLFDError, ValueError):
@@ -76,10 +82,10 @@ def load_metrics(path: str | Path) -> dict:
         raise CardError(f"{path} is not strict JSON: {' '.join(str(err).split())[:160]}") from None
     if not isinstance(metrics, dict) or not isinstance(metrics.get("task"), str):
         raise CardError(f"{path} is not a weaklfd metrics.json (no task; write one with `weaklfd evaluate --out DIR`)")
-    for key in SECTIONS:  # a part that is not an object is not what `weaklfd evaluate` writes
-        if key in metrics and not isinstance(metrics[key], dict):
+    for key in SECTIONS + ("workspace",):  # a part that is not an object is not what `weaklfd evaluate` writes
+        if key in metrics and not isinstance(metrics[key], dict) and not (key == "workspace" and metrics[key] is None):
             raise CardError(f"{path}: {key!r} is a {type(metrics[key]).__name__}, expected an object as `weaklfd evaluate` writes it")
-    for key in ("single", "composition"):
+    for key in ("single", "composition", "composition_spatial"):
         bad = [name for name, entry in _section(metrics, key).items() if not isinstance(entry, dict)]
         if bad:
             raise CardError(f"{path}: {key}[{bad[0]!r}] is not an object with acc_mean and acc_std")
@@ -109,6 +115,21 @@ def _mean_std(entry: Any) -> str:
     if mean is None:
         return "n/a"
     return f"{mean:.3f} ± {std:.3f}" if std is not None else f"{mean:.3f}"
+
+
+def _has_reference(entries: dict) -> bool:
+    """Whether any entry carries the demonstrators' share (metrics.json of before the reference: none)."""
+    return any(isinstance(e, dict) and _number(e.get("demonstrators")) is not None for e in entries.values())
+
+
+def _ratio(entry: Any) -> str:
+    """``0.97x``: the entry's accuracy over the demonstrators' share ("n/a" where unknown)."""
+    number = _number(entry.get("ratio")) if isinstance(entry, dict) else None
+    return "n/a" if number is None else f"{number:.2f}x"
+
+
+def _share(entry: Any) -> str:
+    return _fmt(entry.get("demonstrators") if isinstance(entry, dict) else None)
 
 
 def _norm(name: Any) -> str:
@@ -168,11 +189,25 @@ def _single_table(metrics: dict, config: dict) -> str:
     if not single:
         return "Not measured."
     group_of = {label: g["name"] for g in config["labels"]["groups"] for label in g["labels"]}
+    reference = _has_reference(single)
     rows = []
     for label, entry in single.items():
         entry = entry if isinstance(entry, dict) else {}
-        rows.append([group_of.get(label, "?"), label, _mean_std(entry), _fmt(entry.get("mae"))])
-    return _table(["group", "label", "accuracy (mean ± std over scenes)", "landmark MAE of misclassified (normalised image coords)"], rows)
+        rows.append([group_of.get(label, "?"), label, _mean_std(entry), _fmt(entry.get("mae"))] + ([_share(entry), _ratio(entry)] if reference else []))
+    header = ["group", "label", "accuracy (mean ± std over scenes)", "landmark MAE of misclassified (normalised image coords)"]
+    if not reference:
+        return _table(header, rows)
+    return _reference_text(metrics) + "\n\n" + _table(header + ["demonstrators' share", "ratio"], rows)
+
+
+def _reference_text(metrics: dict) -> str:
+    """What the demonstrators' share and the ratio beside the accuracies are."""
+    reference = _section(metrics, "demonstrators")
+    source = f"; measured on {reference['source']}" if isinstance(reference.get("source"), str) else ""
+    rows = f", {reference['rows']} demonstrations" if _number(reference.get("rows")) is not None else ""
+    return ("Beside each accuracy: the demonstrators' share (how often the heuristics agree with the demonstrators' own "
+            f"intent, the score of a model that copied them exactly{source}{rows}) and the ratio accuracy / share "
+            "(1.00x: as the demonstrators; a model that generates the typical demonstration can exceed 1).")
 
 
 def _sampler_note(metrics: dict) -> str:
@@ -185,18 +220,58 @@ def _composition_table(metrics: dict) -> str:
     if not comp:
         return "Not measured (compositions are measured for dabbing's force, duration and speed)."
     by_sampler = metrics.get("composition_by_sampler") if isinstance(metrics.get("composition_by_sampler"), dict) else {}
+    reference = _has_reference(comp) or any(_has_reference(v) for v in by_sampler.values() if isinstance(v, dict))
+
+    def cell(entry: Any) -> str:  # accuracy, and its ratio to the demonstrators' share where known
+        return _mean_std(entry) + (f" ({_ratio(entry)})" if reference and _number((entry or {}).get("ratio")) is not None else "")
+
+    share = (lambda k: [_share(comp.get(k))]) if reference else (lambda k: [])
+    first = ["labels"] + (["demonstrators' share"] if reference else [])
+    note = (" In brackets: the ratio accuracy / the demonstrators' share of the composition." if reference else "")
     if not by_sampler:
-        return _table(["labels", "accuracy: all labels match (mean ± std over scenes)"], [[k, _mean_std(v)] for k, v in comp.items()])
+        return _table(first + ["accuracy: all labels match (mean ± std over scenes)"], [[k] + share(k) + [cell(v)] for k, v in comp.items()]) + _spatial_table(metrics)
     default = metrics.get("sampler")
     names = list(by_sampler)
-    header = ["labels"] + [f"{n} (default)" if n == default else n for n in names]
-    rows = [[k] + [_mean_std((by_sampler[n] or {}).get(k) or {}) for n in names] for k in comp]
+    header = first + [f"{n} (default)" if n == default else n for n in names]
+    rows = [[k] + share(k) + [cell((by_sampler[n] or {}).get(k) or {}) for n in names] for k in comp]
     return (
         "Accuracy: the share of trajectories whose composed labels all match (mean ± std over scenes), for "
         "each sampler: `paper` is the paper's Algorithm 2 (the specified axes from their labels' Gaussians, "
         "the rest from the prior), `conditional` draws the rest from the aggregate posterior given the "
         "specified axes, `product` samples the product of the labels' Gaussians. The model-index holds "
-        f"the default sampler's (`{default}`).\n\n" + _table(header, rows)
+        f"the default sampler's (`{default}`).{note}\n\n" + _table(header, rows) + _spatial_table(metrics)
+    )
+
+
+def _spatial_table(metrics: dict) -> str:
+    """dabbing's compositions of a spatial label with force, duration and speed, folded ("" where not measured)."""
+    spatial = _section(metrics, "composition_spatial")
+    if not spatial:
+        return ""
+    ratios = [r for r in (_number(e.get("ratio")) for e in spatial.values()) if r is not None]
+    summary = f": ratio to the demonstrators min {min(ratios):.2f}x, mean {sum(ratios) / len(ratios):.2f}x" if ratios else ""
+    rows = [[k, _mean_std(e), _share(e), _ratio(e)] for k, e in spatial.items()]
+    return (
+        f"\n\n<details><summary>The {len(spatial)} compositions of a spatial label with the others{_sampler_note(metrics)}"
+        f"{summary}</summary>\n\n" + _table(["labels", "accuracy: all four match (mean ± std over scenes)", "demonstrators' share", "ratio"], rows)
+        + "\n\n</details>"
+    )
+
+
+def _workspace_text(metrics: dict) -> str:
+    """A paragraph on the spatial labels over the workspace scenes ("" where not measured: imported data, older metrics)."""
+    workspace = _section(metrics, "workspace")
+    spatial = workspace.get("spatial") if isinstance(workspace.get("spatial"), dict) else {}
+    if not spatial:
+        return ""
+    labels = ", ".join(f"{label} {_fmt((e or {}).get('acc_mean'))} (worst scene {_fmt((e or {}).get('worst_scene'), 2)})"
+                       for label, e in spatial.items())
+    slope = workspace.get("slope") if isinstance(workspace.get("slope"), dict) else {}
+    return (
+        f"Each spatial label generated on {workspace.get('scenes', 'n/a')} held-out scenes on a grid over the whole workspace "
+        f"({workspace.get('num', 'n/a')} samples per scene and label), beyond the few test scenes above. Accuracy (mean over the "
+        f"scenes) and the lowest of any scene: {labels}. Slope of the generated point against the landmark's pixel position "
+        f"across the scenes (1: it follows the object, 0: it ignores it): u {_fmt(slope.get('u'), 2)}, v {_fmt(slope.get('v'), 2)}."
     )
 
 
@@ -526,6 +601,7 @@ def render_card(model_dir: str | Path, metrics: dict, dataset_id: str = "weak-la
             f"seed {metrics.get('seed', 'n/a')} (`weaklfd evaluate`; checkpoint epoch {_section(metrics, 'model').get('epoch', 'n/a')})."
         ),
         single_table=_single_table(metrics, config), composition_table=_composition_table(metrics),
+        workspace_text=_workspace_text(metrics),
         disentanglement_table=_disentanglement_table(metrics),
         other_numbers=f"Reconstruction MSE of the test demonstrations (normalised trajectories, as `weaklfd evaluate` "
         f"reports it): {_fmt(metrics.get('reconstruction_mse'))}.",

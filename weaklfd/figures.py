@@ -1,7 +1,9 @@
 """The study's figures (matplotlib, Agg, no pyplot state), all written atomically as PNG.
 
-- ``composition_chart``: accuracy of every label composition per variant (the paper's figure);
-- ``single_label_chart``: single-label accuracy per variant, the paper's Tables 1-2 marked beside;
+- ``composition_chart``: accuracy of every label composition per variant (the paper's figure), the
+  demonstrators' share of each marked where the study has it;
+- ``single_label_chart``: single-label accuracy per variant, the paper's Tables 1-2 and the demonstrators'
+  share marked beside;
 - ``traversal_figure``: one aligned latent axis swept over [-2, 2] on test scenes: the projected tool
   paths and the shoulder-lift and upper-arm-roll efforts (the paper's pouring interpolation figure);
 - ``label_gaussians_figure``: the fitted label Gaussians along each group's axis.
@@ -60,6 +62,12 @@ def _names(variants):
     return [PAPER_NAMES.get(v, v) for v in variants]
 
 
+def _shares(entries: dict, names: list[str]) -> np.ndarray | None:
+    """The demonstrators' share of each name (NaN where unknown); None where the entries carry none (older runs)."""
+    shares = np.array([np.nan if entries[n].get("demonstrators") is None else entries[n]["demonstrators"] for n in names], dtype=float)
+    return None if np.isnan(shares).all() else shares
+
+
 def composition_chart(summary: dict, path: str | Path) -> Path:
     """Grouped bars: one group per composition, one bar per variant, std over scenes and seeds."""
     variants = list(summary["variants"])
@@ -75,6 +83,9 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
         std = [comp[c]["acc_std"] for c in combos]
         x = np.arange(len(combos)) + (k - (len(variants) - 1) / 2) * width
         ax.bar(x, mean, width, yerr=_accuracy_error_bars(mean, std), capsize=2, label=name, color=colors(k), error_kw={"elinewidth": 0.7})
+    shares = _shares(summary["variants"][variants[0]]["composition"], combos)
+    if shares is not None:  # the same reference for every variant
+        ax.hlines(shares, np.arange(len(combos)) - 0.42, np.arange(len(combos)) + 0.42, color="black", linewidth=1.2, label="demonstrators")
     chance = 1.0 / len(combos)
     ax.axhline(chance, color="gray", linestyle=":", linewidth=1)
     ax.text(len(combos) - 0.5, chance + 0.01, "chance", color="gray", fontsize=7, ha="right")
@@ -106,6 +117,9 @@ def single_label_chart(summary: dict, path: str | Path) -> Path:
                color="tab:blue", capsize=2, error_kw={"elinewidth": 0.7}, label="ours (simulated)")
         if v in paper:
             ax.scatter(x, [paper[v][l]["acc_mean"] for l in labels], marker="_", s=200, color="black", label="paper")
+        shares = _shares(single, labels)
+        if shares is not None:
+            ax.scatter(x, shares, marker="_", s=200, color="tab:orange", label="demonstrators")
         ax.set_xticks(x, labels, rotation=45, fontsize=7)
         ax.set_ylim(0, 1.05)
         ax.set_title(name, fontsize=9)

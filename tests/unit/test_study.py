@@ -122,3 +122,18 @@ def test_tables_of_older_runs_say_what_was_not_measured():
            "composition": {c: {"acc_mean": 0.5, "acc_std": 0.0, "n": 2} for c in COMBOS},
            "disentanglement": variants["vae_weak"]["disentanglement"], "reconstruction_mse": {"mean": 0.03, "std": 0.0}}
     assert "carry no demonstrators' reference" in tables_markdown("dabbing", _summary({"vae_weak": old}, None), [])
+
+
+@pytest.mark.parametrize("new", [True, False], ids=["with the reference", "older runs"])
+def test_the_charts_mark_the_demonstrators_share_where_the_study_has_it(tmp_path, new):
+    from PIL import Image
+
+    from weaklfd.figures import _shares, composition_chart, single_label_chart
+
+    variants = {"vae_weak": pool_runs([_run(0, new), _run(1, new)])}
+    summary = _summary(variants, REFERENCE if new else None)
+    shares = _shares(variants["vae_weak"]["single"], list(SCHEMA.labels))
+    assert (shares is not None) == new and (not new or shares[0] == 0.4)
+    for chart, name in ((composition_chart, "composition.png"), (single_label_chart, "single_labels.png")):
+        with Image.open(chart(summary, tmp_path / name)) as image:
+            assert image.size[0] > 400

@@ -75,6 +75,59 @@ def test_a_rendered_card_parses_with_its_eval_results(export32, tmp_path):
     assert 'WeakLabelModel.from_pretrained("models/dabbing")' in text
     assert "@inproceedings{hristov2021learning" in text and "url       = {https://openreview.net/forum?id=Ldau9eHU-qO}" in text
     assert "```yaml" in text and "class_path: weaklfd.nn.GaussianKL" in text  # the resolved recipe
+    assert "demonstrators' share" not in text and "Over the whole workspace" not in text  # evaluated before the reference
+
+
+def _with_reference(metrics: dict) -> dict:
+    """The fixture as an evaluation with the demonstrators' reference writes it: shares, ratios, the compositions of a
+    spatial label and the workspace scores."""
+    for part in ("single", "composition"):
+        for name, entry in metrics[part].items():
+            share = 0.5 if name in ("left", "hard long fast") else 0.9
+            entry.update(demonstrators=share, ratio=None if entry["acc_mean"] is None else entry["acc_mean"] / share)
+    metrics["composition_spatial"] = {
+        "left hard long fast": {"acc_mean": 0.2, "acc_std": 0.1, "demonstrators": 0.4, "ratio": 0.5},
+        "right soft short slow": {"acc_mean": 0.9, "acc_std": 0.0, "demonstrators": 0.6, "ratio": 1.5},
+    }
+    metrics["demonstrators"] = {"source": "a simulation of the same demonstrators, 50 per label (seed 7)", "rows": 500}
+    metrics["workspace"] = {
+        "scenes": 31, "num": 5, "scene_ids": list(range(900000, 900031)),
+        "spatial": {"left": {"acc_mean": 0.8129, "worst_scene": 0.4, "worst_scene_id": 900014},
+                    "behind": {"acc_mean": 0.7419, "worst_scene": 0.2, "worst_scene_id": 900031}},
+        "slope": {"u": 0.8327, "v": None},
+    }
+    return metrics
+
+
+def test_a_card_shows_the_demonstrators_share_the_ratio_and_the_workspace(export32, tmp_path):
+    plain = fixture_metrics(export32)
+    metrics = _with_reference(fixture_metrics(export32))
+    card = ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "c.md"))
+    text = card.text
+    assert "measured on a simulation of the same demonstrators, 50 per label (seed 7), 500 demonstrations" in text
+    assert "| group | label | accuracy (mean ± std over scenes) | landmark MAE of misclassified (normalised image coords) | demonstrators' share | ratio |" in text
+    assert "| lateral | left | 0.940 ± 0.050 | 0.021 | 0.500 | 1.88x |" in text
+    assert "| speed | fast | n/a | n/a | 0.900 | n/a |" in text  # no accuracy: no ratio
+    assert "| labels | demonstrators' share | accuracy: all labels match (mean ± std over scenes) |" in text
+    assert "| hard long fast | 0.500 | 0.300 (0.60x) |" in text and "| soft short slow | 0.900 | 0.550 ± 0.100 (0.61x) |" in text
+    assert "The 2 compositions of a spatial label with the others: ratio to the demonstrators min 0.50x, mean 1.00x" in text
+    assert "| left hard long fast | 0.200 ± 0.100 | 0.400 | 0.50x |" in text
+    assert "### Over the whole workspace" in text and "on 31 held-out scenes" in text and "(5 samples per scene and label)" in text
+    assert "left 0.813 (worst scene 0.40), behind 0.742 (worst scene 0.20)" in text and "u 0.83, v n/a." in text
+    assert text.index("### Compositions") < text.index("### Over the whole workspace") < text.index("### Disentanglement")
+    assert len(card.data.eval_results) == len(_numbers(plain))  # the model-index keeps the accuracies only
+    metrics["workspace"] = None  # imported data: no workspace paragraph
+    assert "Over the whole workspace" not in ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "d.md")).text
+
+
+def test_a_card_shows_every_sampler_s_ratio(export32, tmp_path):
+    metrics = _with_reference(fixture_metrics(export32))
+    paper = {k: {"acc_mean": 0.125, "acc_std": 0.01, "demonstrators": 0.5, "ratio": 0.25} for k in metrics["composition"]}
+    metrics.update(sampler="product", composition_by_sampler={"paper": paper, "product": metrics["composition"]})
+    text = ModelCard.load(write_card(export32, _write(tmp_path, metrics), tmp_path / "c.md")).text
+    assert "| labels | demonstrators' share | paper | product (default) |" in text
+    assert "| hard long fast | 0.500 | 0.125 ± 0.010 (0.25x) | 0.300 (0.60x) |" in text
+    assert "The 2 compositions of a spatial label with the others (product sampler)" in text
 
 
 def test_missing_sections_render_as_not_measured(export32, tmp_path):
@@ -134,6 +187,11 @@ def test_metrics_files_are_read_strictly(tmp_path):
     with pytest.raises(CardError, match="does not exist"):
         load_metrics(tmp_path / "none.json")
     assert load_metrics(FIXTURES / "metrics_dabbing.json")["task"] == "dabbing"
+    assert load_metrics(_write(tmp_path, {"task": "pouring", "workspace": None, "composition_spatial": {}}))["workspace"] is None
+    with pytest.raises(CardError, match=r"composition_spatial\['left hard long fast'\] is not an object"):
+        load_metrics(_write(tmp_path, {"task": "dabbing", "composition_spatial": {"left hard long fast": 0.2}}))
+    with pytest.raises(CardError, match="'workspace' is a list"):
+        load_metrics(_write(tmp_path, {"task": "dabbing", "workspace": []}))
 
 
 def test_cli_card(export32, tmp_path, capsys):

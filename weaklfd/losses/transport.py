@@ -8,7 +8,9 @@ detached everywhere here, in the posterior too: with that path open the scene lo
 
 from __future__ import annotations
 
+import hashlib
 import math
+import weakref
 
 import torch
 
@@ -22,13 +24,87 @@ from weaklfd.robot.kinematics import PR2Arm
 from weaklfd.schema import LANDMARKS, TRAJECTORY
 
 
+class _LatestCode:
+    """The trajectory encoder's latest output and (weakly) its input: the step's transport terms reuse the code the
+    forward pass made of the batch instead of encoding it again. Never copied or pickled with the module."""
+
+    __slots__ = ("source", "code")
+
+    def __init__(self, source: torch.Tensor | None = None, code: torch.Tensor | None = None):
+        self.source, self.code = (None if source is None else weakref.ref(source)), code
+
+    def of(self, trajectory: torch.Tensor) -> torch.Tensor | None:
+        """The code if it was made of this very tensor, else None."""
+        return self.code if self.source is not None and self.source() is trajectory else None
+
+    def __deepcopy__(self, memo):
+        return _LatestCode()
+
+    def __reduce__(self):
+        return (_LatestCode, ())
+
+
+def _keep_code(module, inputs, output) -> None:  # a forward hook (module level, so a module with it pickles)
+    module._latest_code = _LatestCode(inputs[0], output)
+
+
+def keep_trajectory_codes(net) -> None:
+    """Let :func:`transported` reuse the step's trajectory code (registered once per network)."""
+    encoder = net.trajectory_encoder
+    if _keep_code not in encoder._forward_hooks.values():
+        encoder.register_forward_hook(_keep_code)
+
+
+def _posterior_mean(net, i: torch.Tensor, trajectory: torch.Tensor) -> torch.Tensor:
+    """``net.posterior(i, trajectory)``'s mean, with the trajectory code of the step's forward pass when it is this
+    trajectory's: the encoder is deterministic, so the same values, and the gradients through it the same sums."""
+    latest = getattr(net.trajectory_encoder, "_latest_code", None)
+    code = latest.of(trajectory) if latest is not None else None
+    if code is None:
+        return net.posterior(i, trajectory)[0]
+    return net.posterior_mlp(torch.cat([i, code], dim=-1))[0]  # as WeakLabelNet.posterior: [i; tau]
+
+
+class RowMemo:
+    """Row by row results of a pure function of a batch's own trajectories (its dab, its force), kept by the rows'
+    bytes: a DemoDataset's augmented copies are the same every epoch, so after the first each is looked up. Rows
+    are independent in these functions (a row's result does not depend on the rest of its batch), so a looked-up
+    row is bit for bit what computing it in the batch would give. Not state: a new module starts empty.
+
+    Args:
+        capacity: rows kept; past it the memo starts over (a dataset augmented anew every epoch never repeats).
+    """
+
+    def __init__(self, capacity: int = 65_536):
+        self.capacity, self.rows = capacity, {}
+
+    @staticmethod
+    def _key(row: tuple[torch.Tensor, ...]) -> bytes:
+        h = hashlib.blake2b(digest_size=16)
+        for x in row:
+            h.update(str((x.dtype, tuple(x.shape))).encode())
+            h.update(x.detach().cpu().contiguous().numpy().tobytes())
+        return h.digest()
+
+    def __call__(self, fn, *tensors: torch.Tensor) -> torch.Tensor:
+        """``fn(*tensors)`` (each (B, ...), no gradient), computing only the rows not seen before."""
+        keys = [self._key(row) for row in zip(*tensors)]
+        if len(self.rows) + len(keys) > self.capacity:
+            self.rows.clear()
+        missing = [b for b, k in enumerate(keys) if k not in self.rows]
+        if missing:
+            for b, value in zip(missing, fn(*(t[missing] for t in tensors))):
+                self.rows[keys[b]] = value.detach()
+        return torch.stack([self.rows[k] for k in keys])
+
+
 def transported(step: Step) -> dict:
     """The decode both terms read, once per step: ``perm``, the decoded and the own trajectories in radians and
     newton metres (``positions``/``efforts``, ``own_positions``/``own_efforts``)."""
     if "transported" not in step.cache:
         net, batch = step.net, step.batch
         i = step.out["i"].detach()
-        c, _ = net.posterior(i, batch[TRAJECTORY])
+        c = _posterior_mean(net, i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
         positions, efforts = net.denormalize(net.decode(c, i[perm]))
         own_positions, own_efforts = net.denormalize(batch[TRAJECTORY])
@@ -52,8 +128,10 @@ class Transport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
+        keep_trajectory_codes(net)
         arm = PR2Arm(dtype=torch.float32)  # the dab's pixel as the heuristics find it (the default arm and camera)
         self._geometry = (arm, Kinect2Camera(), SerialArmKinematics(arm))
+        self._own = RowMemo()  # the demonstration's own dab
 
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
@@ -61,7 +139,7 @@ class Transport(LossTerm):
         t = transported(step)
         made = dab_landmarks(t["positions"], *self._geometry)
         with torch.no_grad():
-            own = dab_landmarks(t["own_positions"], *self._geometry)
+            own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"])
         cube = step.batch[LANDMARKS][:, 0].to(made)
         target = own - cube + cube[t["perm"]]
         found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
@@ -86,14 +164,16 @@ class PressTransport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
+        keep_trajectory_codes(net)
         self._physics = PhysicsEfforts()
+        self._own = RowMemo()  # the demonstration's own force
 
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
         t = transported(step)
         with torch.no_grad():
-            own_force = self._physics.contact_force(t["own_positions"], t["own_efforts"])
+            own_force = self._own(self._physics.contact_force, t["own_positions"], t["own_efforts"])
         err = (self._physics.contact_force(t["positions"], t["efforts"]) - own_force) / self._physics.force_scale
         press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
@@ -124,6 +204,7 @@ class PourTransport(LossTerm):
 
     def setup(self, net) -> None:
         super().setup(net)
+        keep_trajectory_codes(net)
         arm = PR2Arm(dtype=torch.float32)
         self._geometry = (arm, Kinect2Camera())
         self._search = SerialArmKinematics(arm)

@@ -94,11 +94,28 @@ class WeakLabelNet(nn.Module):
         averages per-batch variances (a DemoDataset's copy-major order puts few demonstrations in a batch)."""
         if not self.config.image_code_norm:
             return
+        import weakref
+
+        from datamodules.demos import DemoDataset  # here: the model does not otherwise depend on the data package
+
         encoder, norm = self.image_encoder
         was_training = encoder.training
         encoder.eval()
-        loader = torch.utils.data.DataLoader(dataset, batch_size=batch_size)
-        codes = torch.cat([encoder(batch[IMAGE].to(self.channel_min.device)) for batch in loader]).double()
+        # A DemoDataset's samples are a pure function of their index (augmentations seeded by it), so its images are
+        # loaded (decoded and pan-rotated, half this refresh's time) once and kept, as uint8 where that is exact.
+        kept = self.__dict__.get("_image_code_images")
+        if kept is not None and kept[0]() is dataset and kept[1] == batch_size:
+            batches = kept[2]
+        else:
+            batches = []
+            for batch in torch.utils.data.DataLoader(dataset, batch_size=batch_size):
+                image = batch[IMAGE]
+                raw = (image * 255.0).round().clamp(0, 255).to(torch.uint8)
+                batches.append(raw if torch.equal(raw.float() / 255.0, image) else image)
+            if isinstance(dataset, DemoDataset):
+                self.__dict__["_image_code_images"] = (weakref.ref(dataset), batch_size, batches)
+        device = self.channel_min.device
+        codes = torch.cat([encoder((b.float() / 255.0 if b.dtype == torch.uint8 else b).to(device)) for b in batches]).double()
         encoder.train(was_training)
         norm.running_mean.copy_(codes.mean(0))
         norm.running_var.copy_(codes.var(0) if len(codes) > 1 else torch.ones_like(norm.running_var))

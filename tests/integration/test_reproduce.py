@@ -66,6 +66,13 @@ def test_study_writes_tables_metrics_and_figures(study, recipes):
     assert set(pooled["single_by_sampler"]["mixture"]) == set(pooled["single"])  # the mixture draws single labels too
     assert "| Model | paper | conditional | product | mixture |" in tables and "### Single labels by sampler" in tables
     assert {"corr", "offset_error", "image_code_std"} <= set(pooled["scene_following"])
+    shares = summary["demonstrators"]["labels"]  # the build's reference, recorded once
+    assert pooled["single"]["soft"]["demonstrators"] == shares["soft"]["share"]
+    assert pooled["single"]["soft"]["ratio"] == pytest.approx(pooled["single"]["soft"]["acc_mean"] / shares["soft"]["share"])
+    assert len(pooled["composition_spatial"]) == 32 and pooled["workspace"]["scenes"] > 0
+    assert "## Single labels and compositions against the demonstrators" in tables and "| demonstrators |" in tables
+    assert "### The 32 compositions of a spatial label with force x duration x speed" in tables
+    assert "| left hard long fast |" in tables and "## Workspace" in tables and "slope u" in tables
     from PIL import Image
 
     for name in ("composition.png", "single_labels.png", "vae_weak_traversal_force.png", "vae_label_gaussians.png"):

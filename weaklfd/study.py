@@ -482,6 +482,12 @@ def write_study(
     order = [v for v in VARIANTS if v in per_variant]
     first = per_variant[order[0]][0]
     reference = next((m["demonstrators"] for v in order for m in per_variant[v] if m.get("demonstrators")), None)
+    if reference is None and (Path(data) / task).is_dir():  # runs evaluated before the reference: the data folder's
+        from weaklfd.evaluation import reference_summary
+        from weaklfd.metrics.demonstrators import load_reference
+
+        reference = reference_summary(load_reference(data, task))
+        reference["source"] += f" (read from {data}: the runs' metrics.json predate the reference)"
     summary = {
         "task": task,
         "data": "simulated (weaklfd data build), not the paper's recordings",

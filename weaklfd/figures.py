@@ -28,6 +28,7 @@ from weaklfd.pretrained import load_model
 from weaklfd.provenance import PAPER_NAMES
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import PR2Arm
+from weaklfd.schema import task_schema
 
 SHOULDER_LIFT, UPPER_ARM_ROLL = 1, 2  # the effort channels the dabbing heuristics read
 TRAVERSAL_RANGE = (-2.0, 2.0)  # the paper's interpolation range of c_0 (pouring figure)
@@ -244,4 +245,7 @@ def study_figures(task: str, summary: dict, runs_by_variant: dict, data: str | P
         if runs:
             run = min(runs, key=lambda r: r.seed)
             paths += model_figures(run.last_ckpt, data, out_dir, prefix=f"{variant}_", title=f"{PAPER_NAMES.get(variant, variant)} seed {run.seed}: ")
+        else:  # a recorded run: the figures drawn when it was trained stay, and are listed
+            names = [f"{variant}_traversal_{g.name}.png" for g in task_schema(task).groups] + [f"{variant}_label_gaussians.png"]
+            paths += [out_dir / name for name in names if (out_dir / name).is_file()]
     return paths

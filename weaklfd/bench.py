@@ -507,9 +507,10 @@ class _Stepper:
 
 
 def _term_breakdown(module, batches: list[dict], repeats: int) -> dict:
-    """Per extra loss term of ``module``: its forward's CPU ms (timed around the term's call) and the step's
-    forward + backward CPU ms without it (the term's total share is the full step's minus that), interleaved
-    over the fixed ``batches``, no optimiser step (the weights stay put)."""
+    """Per extra loss term of ``module``: its forward's CPU seconds (timed around the term's call) and the step's
+    forward + backward CPU seconds without it (the term's total share is the full step's minus that). Over the fixed
+    ``batches``, ``repeats`` times, every variant of the step run on each batch in turn (the order rotating) so that
+    other work on the machine hits them alike; medians over the steps. No optimiser step: the weights stay put."""
     paper = ("reconstruction", "latent_regularization", "weak_labels")
     extra = [k for k in module.losses if k not in paper]
     # the two transport terms share one decode: removing one alone moves its cost to the other
@@ -517,50 +518,48 @@ def _term_breakdown(module, batches: list[dict], repeats: int) -> dict:
     if {"transport", "press_transport"} <= set(extra):
         ablations["transport + press_transport"] = ("transport", "press_transport")
     ablations["(all extra terms)"] = tuple(extra)
-    forward = {k: [] for k in module.losses}
-    total = {k: [] for k in ablations}
     terms = dict(module.losses.items())
-    clock, timing = time.thread_time, [False]
-    for key, term in terms.items():  # time each term's forward (in the full step only) by wrapping it
+    variants = {name: torch.nn.ModuleDict({k: t for k, t in terms.items() if k not in drop}) for name, drop in ablations.items()}
+    forward = {k: [] for k in terms}
+    total = {k: [] for k in ablations}
+    clock, spent = time.thread_time, {}
+    for key, term in terms.items():  # time each term's forward by wrapping it
         def timed(step, key=key, inner=term.forward):
             t0 = clock()
             out = inner(step)
-            if timing[0]:
-                forward[key][-1] += clock() - t0
+            spent[key] = clock() - t0
             return out
         term.forward = timed
+    names = list(ablations)
     try:
-        for _ in range(repeats):
-            for name, drop in ablations.items():
-                module.losses = torch.nn.ModuleDict({k: t for k, t in terms.items() if k not in drop})
-                timing[0] = name == "(full step)"
-                if timing[0]:
-                    for k in forward:
-                        forward[k].append(0.0)
-                spent = 0.0
-                for k, batch in enumerate(batches):
+        for r in range(repeats):
+            for k, batch in enumerate(batches):
+                shift = (r * len(batches) + k) % len(names)
+                for name in names[shift:] + names[:shift]:
+                    module.losses = variants[name]
+                    spent.clear()
                     t0 = clock()
                     loss = module._losses(batch, "train", k)[0]
                     module.zero_grad(set_to_none=True)
                     loss.backward()
-                    spent += clock() - t0
-                total[name].append(spent / len(batches))
-                if timing[0]:
-                    for k in forward:
-                        forward[k][-1] /= len(batches)
+                    total[name].append(clock() - t0)
+                    if name == "(full step)":
+                        for key in terms:
+                            forward[key].append(spent.get(key, 0.0))
     finally:
         module.losses = torch.nn.ModuleDict(terms)
         for term in terms.values():
             del term.forward
-    full = statistics.median(total["(full step)"])
-    return {"full_s": full, "forward_s": {k: statistics.median(v) for k, v in forward.items()},
-            "without_s": {k: statistics.median(v) for k, v in total.items()},
-            "share_s": {k: full - statistics.median(v) for k, v in total.items() if k != "(full step)"}}
+    med = {k: statistics.median(v) for k, v in total.items()}
+    full = med["(full step)"]
+    return {"full_s": full, "forward_s": {k: statistics.median(v) for k, v in forward.items()}, "without_s": med,
+            "share_s": {k: full - v for k, v in med.items() if k != "(full step)"}}
 
 
 def _epoch_extras(module, dm, repeats: int) -> dict:
     """CPU seconds of what a fit does once per epoch besides its training steps: the image-code statistics refresh
-    (``image_code_norm`` only), the label-Gaussian fit (the shared trainer's 10 samples) and the validation pass."""
+    (``image_code_norm`` only), the label-Gaussian fit (the shared trainer's 10 samples) and the validation pass;
+    the median of ``repeats`` after one untimed run."""
     from weaklfd.schema import LABELS
 
     clock = time.thread_time
@@ -585,6 +584,7 @@ def _epoch_extras(module, dm, repeats: int) -> dict:
         works["image_code_refresh"] = refresh
     out = {}
     for name, work in works.items():
+        work()  # once untimed: what a fit does from its second epoch on (kept images, fitted statistics)
         runs = []
         for _ in range(repeats):
             t0 = clock()
@@ -596,7 +596,7 @@ def _epoch_extras(module, dm, repeats: int) -> dict:
 
 def bench_recipes(
     a: str = "recipes/vae_weak.yaml", b: str = "recipes/paper/vae_weak.yaml", data: str = "weak-label-lfd",
-    steps: int = 100, warmup: int = 120, breakdown_steps: int = 8, repeats: int = 5, epochs: int = 100,
+    steps: int = 100, warmup: int = 120, breakdown_steps: int = 8, repeats: int = 4, epochs: int = 100,
 ) -> dict:
     """Training steps of recipes ``a`` and ``b`` side by side in one process, interleaved step by step (a, b, a,
     b, ...) after ``warmup`` steps of each (the default fills the Independence term's bank as an epoch does), their
@@ -623,7 +623,7 @@ def bench_recipes(
     module_a, dm_a = built["a"]
     fixed = [steppers["a"].batch() for _ in range(breakdown_steps)]
     breakdown = _term_breakdown(module_a, fixed, repeats)
-    extras = {k: _epoch_extras(*built[k], max(1, repeats // 2)) for k in recipes}
+    extras = {k: _epoch_extras(*built[k], 3) for k in recipes}
     per_epoch = {k: len(built[k][1].train_dataloader()) for k in recipes}
     fit = {k: epochs * (per_epoch[k] * step[k] + sum(extras[k].values())) for k in recipes}
     return {"recipes": recipes, "step_cpu_s": step, "step_wall_s": {k: statistics.median(v) for k, v in wall.items()},

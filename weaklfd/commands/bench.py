@@ -66,7 +66,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     _data(rc)
     rc.add_argument("--a", default="recipes/vae_weak.yaml", help="the recipe timed and broken down (default: %(default)s)")
     rc.add_argument("--b", default="recipes/paper/vae_weak.yaml", help="the recipe it is compared with (default: %(default)s)")
-    _counts(rc, steps=100, warmup=120, repeats=5, steps_help="timed steps of each, interleaved")
+    _counts(rc, steps=100, warmup=120, repeats=4, steps_help="timed steps of each, interleaved")
     rc.add_argument("--breakdown-steps", type=bounded_int(1, MAX_STEPS), default=8,
                     help="fixed batches of the per-term breakdown, timed --repeats times (default: %(default)s)")
     rc.add_argument("--epochs", type=bounded_int(1, MAX_STEPS), default=100, help="epochs of the estimated fit (default: %(default)s)")

@@ -55,3 +55,7 @@ def blank_secrets(text: str) -> str:
     for secret in sorted(_known_secrets(), key=len, reverse=True):
         text = text.replace(secret, "***")
     return text
+
+
+class EvaluationError(WeakLFDError, ValueError):
+    """Bad evaluation settings (a non-positive sample count, ...)."""

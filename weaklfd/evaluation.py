@@ -33,12 +33,12 @@ from datamodules.datamodule import load_local
 from weaklfd.atomic import atomic_path
 from weaklfd.checkpoint import read_checkpoint
 from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread
-from weaklfd.errors import WeakLFDError
+from weaklfd.errors import EvaluationError
 from weaklfd.metrics import HeuristicLabeler
-from weaklfd.metrics import heuristics as h
 from weaklfd.metrics.agreement import composition_name, compositions
 from weaklfd.metrics.demonstrators import load_reference
 from weaklfd.metrics.disentanglement import disentanglement_scores
+from weaklfd.metrics.points import SPATIAL, _seed, landmark_error, landmark_of, spatial_points
 from weaklfd.metrics.scene_following import scene_following
 from weaklfd.metrics.segmentation import object_centroids
 from weaklfd.pretrained import WEIGHTS_FILE, WeakLabelModel
@@ -46,15 +46,10 @@ from weaklfd.provenance import data_fingerprint, environment, sha256_file, varia
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.schema import COMPOSED_GROUPS, N_JOINTS, SIM_PREFIX, TaskSchema
 
-SPATIAL = "spatial"
 POSTERIOR_SAMPLES = 64  # draws of q(c | x, i) averaged into the posterior-mean code of a demonstration
 METRICS_FILE = "metrics.json"
 
 Progress = Callable[[int], None]  # advance(by): called as generation batches finish
-
-
-class EvaluationError(WeakLFDError, ValueError):
-    """Bad evaluation settings (a non-positive sample count, ...)."""
 
 
 # ------------------------------------------------------------------------------- test data
@@ -124,37 +119,6 @@ def make_labeler(module) -> HeuristicLabeler:
     """The heuristics for a model's generated trajectories (its effort ranges), with the serial-path
     forward kinematics (the same poses as PR2Arm's, faster)."""
     return HeuristicLabeler(module.schema.task, module.channel_min[N_JOINTS:], module.channel_max[N_JOINTS:], arm=SerialArmKinematics())
-
-
-def spatial_points(labeler: HeuristicLabeler, positions: torch.Tensor) -> torch.Tensor:
-    """(B, T, 7) rad -> (B, 2) px: the trajectory's spatial point (dabbing: the dab, the tool's
-    lowest point; pouring: the pour point dropped to the rim height)."""
-    q = positions.detach().cpu().double()
-    cam = labeler.camera
-    if labeler.schema.task == "dabbing":
-        return h.dab_pixels(q, labeler.arm, cam)
-    pose, tilt = h.pour_pose(q, labeler.arm)
-    point = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3].clone()
-    point[:, 2] = labeler.rim_z
-    return cam.project(point)[0]
-
-
-def landmark_error(labeler: HeuristicLabeler, positions: torch.Tensor, landmarks: torch.Tensor, target: int) -> torch.Tensor:
-    """(B, T, 7) rad -> (B,) distance in normalised image coordinates (u / W, v / H) from the
-    trajectory's spatial point (:func:`spatial_points`) to the landmark ``target`` (dabbing: the
-    cube; pouring: the cup)."""
-    cam = labeler.camera
-    size = torch.tensor([cam.width, cam.height], dtype=torch.float64)
-    return ((spatial_points(labeler, positions) - landmarks[target].double()) / size).norm(dim=-1)
-
-
-def landmark_of(schema: TaskSchema, label: int) -> int:
-    """The landmark a spatial label is judged against: dabbing's one cube; pouring's conditioned-on cup."""
-    return 0 if len(schema.objects) == 1 else label
-
-
-def _seed(*key: int) -> int:
-    return int(np.random.SeedSequence([abs(int(k)) for k in key]).generate_state(1)[0])
 
 
 def _mean_std(values: list[float]) -> tuple[float, float]:

@@ -43,10 +43,31 @@ def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:
     return out
 
 
-def module_of(recipe: str, batches: dict) -> WeakLabelModule:
+# loss terms a committed recipe gained after the freeze: left out here, tested on their own
+AFTER_FREEZE = {"pour_transport": "tests/unit/test_pour_transport.py"}
+
+
+def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:
+    """A recipe's loss terms that the freeze computed; a term it did not compute must be one of AFTER_FREEZE."""
+    from weaklfd.losses import TERMS
+
+    logged = {k.split("/", 1)[1] for step in golden["steps"] for k in step["logs"]}
+    kept = []
+    for spec in losses:
+        name = TERMS[spec["class_path"].rsplit(".", 1)[1]].name
+        assert name in logged or name in AFTER_FREEZE, f"{name}: not frozen, and not listed in AFTER_FREEZE"
+        if name in logged:
+            kept.append(spec)
+    return kept
+
+
+def module_of(recipe: str, batches: dict, golden: dict | None = None) -> WeakLabelModule:
     cfg = yaml.safe_load((ROOT / recipe).read_text())
+    model = dict(cfg["model"])
+    if golden is not None and "losses" in model:
+        model["losses"] = frozen_terms(model["losses"], golden)
     return WeakLabelModule(task=cfg["data"]["task"], group_sizes=batches["group_sizes"], group_axes=batches["group_axes"],
-                           trajectory_shape=tuple(batches["trajectory_shape"]), **cfg["model"])
+                           trajectory_shape=tuple(batches["trajectory_shape"]), **model)
 
 
 @pytest.mark.parametrize("recipe", sorted(LOSSES))
@@ -54,7 +75,7 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
     golden = LOSSES[recipe]
     cfg = yaml.safe_load((ROOT / recipe).read_text())
     batches = torch.load(GOLDEN / f"batches_{cfg['data']['task']}.pt", weights_only=True)
-    module = module_of(recipe, batches)
+    module = module_of(recipe, batches, golden)
     weak = module.weak_labels is not None
     state = upgrade_state(fill_by_name(golden["parameters"]), {"gamma": 1.0 if weak else 0.0})
     missing, unexpected = module.load_state_dict({**module.state_dict(), **state}, strict=False)

@@ -135,7 +135,7 @@ class FakeModule:
         self.calls = []
 
     def generate(self, image, spec, num, seed=0, **draws):
-        from weaklfd.evaluation import landmark_of
+        from weaklfd.metrics.points import landmark_of
 
         (j, l), = spec.items()
         k = next(i for i, s in enumerate(self.scenes) if torch.equal(image, torch.tensor(s.image).permute(2, 0, 1).float() / 255))
@@ -159,14 +159,14 @@ def fake_labeler(positions, efforts, landmarks):
 
 @pytest.fixture
 def fake_points(monkeypatch):
-    import weaklfd.evaluation
+    import weaklfd.metrics.points
 
-    monkeypatch.setattr(weaklfd.evaluation, "spatial_points", lambda labeler, positions: positions[:, 0, :2].double())
+    monkeypatch.setattr(weaklfd.metrics.points, "spatial_points", lambda labeler, positions: positions[:, 0, :2].double())
 
 
 @pytest.mark.parametrize("task", TASKS)
 def test_accuracy_share_and_worst_scene_of_a_fake_model(task, fake_points):
-    from weaklfd.evaluation import _seed
+    from weaklfd.metrics.points import _seed
 
     scenes = workspace_scenes(task)[:4]
     module = FakeModule(task, scenes, hit=[1.0, 0.5, 0.75, 0.25])

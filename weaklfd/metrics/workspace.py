@@ -74,7 +74,8 @@ def workspace_scores(
     Raises:
         EvaluationError: a non-positive ``num``, a negative ``seed``, no scenes, or scenes of another task.
     """
-    from weaklfd.evaluation import SPATIAL, EvaluationError, _seed, landmark_of, spatial_points
+    from weaklfd.errors import EvaluationError
+    from weaklfd.metrics.points import SPATIAL, _seed, landmark_of, spatial_points
     from weaklfd.metrics.segmentation import object_centroids
 
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:

@@ -1,5 +1,4 @@
 # lightning.pytorch==2.6.6
-# model: written before the network and its loss terms were split, mapped onto them (weaklfd.model.upgrade)
 seed_everything: 0
 trainer:
   accelerator: auto
@@ -10,9 +9,9 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: results/pouring/runs
-      name: vae_weak
-      version: seed_0
+      save_dir: runs
+      name: pour_vw_pt1000_s0
+      version: null
       prefix: ''
       flush_logs_every_n_steps: 100
   callbacks:
@@ -72,14 +71,14 @@ trainer:
   num_sanity_val_steps: null
   log_every_n_steps: 25
   enable_checkpointing: null
-  enable_progress_bar: null
+  enable_progress_bar: false
   enable_model_summary: null
   accumulate_grad_batches: 1
   gradient_clip_val: null
   gradient_clip_algorithm: null
   deterministic: true
   benchmark: null
-  inference_mode: true
+  inference_mode: false
   use_distributed_sampler: true
   profiler: null
   detect_anomaly: false
@@ -87,10 +86,40 @@ trainer:
   plugins: null
   sync_batchnorm: false
   reload_dataloaders_every_n_epochs: 0
-  default_root_dir: results/pouring/runs/vae_weak/seed_0
+  default_root_dir: null
   enable_autolog_hparams: true
   model_registry: null
 model:
+  network:
+    latent_dim: 8
+    image_code_dim: 4
+    trajectory_code_dim: 32
+    image_encoder: keypoints
+    image_code_norm: false
+    decoder_width: 64
+    time_features: 6
+    regularizer:
+      class_path: weaklfd.nn.GaussianKL
+  losses:
+  - class_path: weaklfd.losses.Reconstruction
+    init_args:
+      weight: 1.0
+  - class_path: weaklfd.losses.LatentRegularization
+    init_args:
+      unaligned: 3.0
+      weight: 1.0
+  - class_path: weaklfd.losses.WeakLabels
+    init_args:
+      weight: 300.0
+  - class_path: weaklfd.losses.SceneLandmarks
+    init_args:
+      weight: 100.0
+  - class_path: weaklfd.losses.PositionAdversary
+    init_args:
+      weight: 300.0
+  - class_path: weaklfd.losses.PourTransport
+    init_args:
+      weight: 1000.0
   lr: 0.001
   betas:
   - 0.9
@@ -99,33 +128,8 @@ model:
   weight_decay: 0.0
   discriminator_lr: 0.001
   noise_seed: 0
-  network:
-    latent_dim: 8
-    image_code_dim: 4
-    trajectory_code_dim: 32
-    image_encoder: conv
-    image_code_norm: false
-    decoder_width: 20
-    time_features: 0
-    regularizer:
-      class_path: weaklfd.nn.GaussianKL
-      init_args: {}
-  losses:
-  - class_path: weaklfd.losses.Reconstruction
-    init_args:
-      weight: 1.0
-  - class_path: weaklfd.losses.LatentRegularization
-    init_args:
-      weight: 0.1
-      unaligned: null
-      discriminator_hidden:
-      - 64
-      - 64
-  - class_path: weaklfd.losses.WeakLabels
-    init_args:
-      weight: 10.0
 data:
-  path: weak-label-lfd
+  path: /work/main/weak-label-lfd
   task: pouring
   batch_size: 8
   copies: 10
@@ -134,7 +138,8 @@ data:
   val_fraction: 0.1
   seed: 0
   num_workers: 0
+  pan_rotation: 0.0
   build_seed: 0
-run_name: paper-pouring-vae_weak
+run_name: pour_vw_pt1000_s0
 ckpt_path: null
 weights_only: null

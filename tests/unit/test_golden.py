@@ -2,7 +2,8 @@
 
 tests/golden/ holds, from the code before the split (``git show f555871:tests/golden/freeze.py``): every
 committed recipe's loss terms on two fixed batches per task (weights a pure function of each parameter's old
-name), and ``generate()`` of both committed exports. Old parameter names reach the new module through the same
+name), and ``generate()`` of both committed exports as they were then (``models/pouring`` has since been
+replaced: the frozen one is kept in tests/golden/exports/pouring). Old parameter names reach the new module through the same
 mapping that loads old checkpoints (:func:`weaklfd.model.upgrade.upgrade_state`).
 """
 
@@ -96,16 +97,21 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
             assert float(disc.detach()) == step["disc_loss"]
 
 
+# exports frozen then and since replaced under models/: the frozen one's weights and examples, kept here
+FROZEN_EXPORTS = {"pouring": GOLDEN / "exports" / "pouring"}
+
+
 @pytest.mark.parametrize("task", ["dabbing", "pouring"])
 def test_the_committed_exports_generate_the_frozen_trajectories(task):
     from weaklfd.images import to_image_tensor
     from weaklfd.pretrained import WeakLabelModel
 
     golden = torch.load(GOLDEN / f"generate_{task}.pt", weights_only=True)
-    model = WeakLabelModel.from_pretrained(str(ROOT / "models" / task))
+    export = FROZEN_EXPORTS.get(task, ROOT / "models" / task)
+    model = WeakLabelModel.from_pretrained(str(export))
     for key, expected in golden.items():
         name, spec, sampler = key.split("|")
-        image, _ = to_image_tensor(str(ROOT / "models" / task / "examples" / name))
+        image, _ = to_image_tensor(str(export / "examples" / name))
         s = list(json.loads(spec).items())
         spec = {int(g): l for g, l in s}
         seed = 7 + [json.dumps(x) for x in SPECS[task]].index(json.dumps(dict(s)))

@@ -391,9 +391,9 @@ def evaluate_model(
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
     labeler = make_labeler(module)
-    reference = load_reference(data, schema.task)  # before minutes of generation: a damaged one is refused now
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)
     train = load_demos(data, schema, "train", module.channel_min, module.channel_max)
+    reference = load_reference(data, schema.task)  # before minutes of generation: a damaged one is refused now
     scenes = held_out_scenes(test, schema)
     samplers = available_samplers(module)
     simulated = is_simulated(data, schema.task)

@@ -67,3 +67,13 @@ def smoke_ckpt(dataset_dir, tmp_path_factory) -> Path:
     out = _shared(tmp_path_factory, "smoke", train)
     (ckpt,) = out.glob("smoke/version_0/checkpoints/last.ckpt")
     return ckpt
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread for the test (frozen outputs were computed so: more threads split a convolution's sums
+    differently), the count restored after."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)

@@ -25,13 +25,7 @@ GOLDEN = ROOT / "tests" / "golden"
 LOSSES = json.loads((GOLDEN / "losses.json").read_text())
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """The outputs were frozen with one torch thread: more threads split a convolution's sums differently."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")  # the outputs were frozen with one torch thread
 
 
 def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:

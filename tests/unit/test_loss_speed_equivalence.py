@@ -29,12 +29,7 @@ ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "golden"
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")  # the outputs were frozen with one torch thread
 
 
 def reference_contact_force(physics: PhysicsEfforts, q: torch.Tensor, tau: torch.Tensor) -> torch.Tensor:

@@ -139,7 +139,7 @@ def _speedups(args: argparse.Namespace) -> int:
 
 
 def _recipes(args: argparse.Namespace) -> int:
-    from weaklfd.bench import bench_recipes
+    from weaklfd.bench_recipes import bench_recipes
     from weaklfd.evaluation import write_json
 
     r = bench_recipes(args.a, args.b, args.data, args.steps, args.warmup, args.breakdown_steps, args.repeats, args.epochs)

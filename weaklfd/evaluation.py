@@ -176,10 +176,10 @@ def composition_scores(
     out = {}
     for groups, combo in compositions(schema, spatial):
         accs = []
-        key = (7927, *groups, *combo) if spatial else (7919, *combo)  # the three-label draws as they always were
+        salt, key = (7927, (*groups, *combo)) if spatial else (7919, combo)  # the three-label draws as they always were
         for k, scene in enumerate(scenes):
             spec = dict(zip(groups, combo))
-            gen = module.generate(scene.image, spec, num, seed=_seed(seed, key[0], k, *key[1:]), sampler=sampler, **draws)
+            gen = module.generate(scene.image, spec, num, seed=_seed(seed, salt, k, *key), sampler=sampler, **draws)
             pred = labeler(gen["positions"].double(), gen["efforts"], scene.landmarks[None].expand(num, -1, -1))
             accs.append(float((pred[:, groups] == torch.tensor(combo)).all(dim=1).float().mean()))
             if progress:
@@ -309,12 +309,11 @@ def work_units(schema: TaskSchema, scenes: int, num: int, samplers: tuple[str, .
 def is_simulated(data: str | Path, task: str) -> bool:
     """Whether a dataset folder's task was built by weaklfd's simulator (its ``robot.json`` names the simulated
     demonstrators' variability); imported recordings' scenes are not the simulator's."""
-    from weaklfd.schema import METADATA_FILE
+    from weaklfd.robot.metadata import load_metadata
 
-    file = Path(data) / task / METADATA_FILE
     try:
-        return file.is_file() and "variability" in json.loads(file.read_text())
-    except (OSError, ValueError):
+        return "variability" in load_metadata(data, task)
+    except (OSError, ValueError):  # none, or not readable: not a simulated build's
         return False
 
 

@@ -113,6 +113,16 @@ def transported(step: Step) -> dict:
     return step.cache["transported"]
 
 
+def moved_point_error(made: torch.Tensor, own: torch.Tensor, here: torch.Tensor, there: torch.Tensor, c: torch.Tensor):
+    """The squared error (landmark units, summed over u and v) of ``made`` (B, 2) against the row's ``own`` point
+    moved with its landmark from ``here`` to ``there`` (B, 2 each), averaged over the rows whose landmarks were both
+    found (0, with ``c``'s graph, if none); elsewhere no target and no NaN gradient."""
+    target = own - here + there
+    found = torch.isfinite(target).all(-1)
+    err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
+    return err[found].mean() if found.any() else c.sum() * 0.0
+
+
 class Transport(LossTerm):
     """weight * D: the squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
     cubes were both found, 0 if none) of the transported trajectory's dab (the tool's lowest point, in the image)
@@ -141,10 +151,7 @@ class Transport(LossTerm):
         with torch.no_grad():
             own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"])
         cube = step.batch[LANDMARKS][:, 0].to(made)
-        target = own - cube + cube[t["perm"]]
-        found = torch.isfinite(target).all(-1)  # both cubes seen; elsewhere no target (and no NaN gradient)
-        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
-        transport = err[found].mean() if found.any() else t["c"].sum() * 0.0
+        transport = moved_point_error(made, own, cube, cube[t["perm"]], t["c"])
         return [self.weight * transport], {self.name: transport}
 
 
@@ -208,19 +215,20 @@ class PourTransport(LossTerm):
         arm = PR2Arm(dtype=torch.float32)
         self._geometry = (arm, Kinect2Camera())
         self._search = SerialArmKinematics(arm)
+        self._own = RowMemo()  # the demonstration's own pour point
+
+    def _pour_point(self, positions: torch.Tensor) -> torch.Tensor:
+        return pour_landmarks(positions, *self._geometry, self.rim_z, self._search)
 
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
         t = transported(step)
-        made = pour_landmarks(t["positions"], *self._geometry, self.rim_z, self._search)
+        made = self._pour_point(t["positions"])
         with torch.no_grad():
-            own = pour_landmarks(t["own_positions"], *self._geometry, self.rim_z, self._search)
+            own = self._own(self._pour_point, t["own_positions"])
         cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
         rows = torch.arange(len(cups))
-        poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,)
-        target = own - cups[rows, poured] + cups[t["perm"], poured]
-        found = torch.isfinite(target).all(-1)
-        err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
-        transport = err[found].mean() if found.any() else t["c"].sum() * 0.0
+        poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
+        transport = moved_point_error(made, own, cups[rows, poured], cups[t["perm"], poured], t["c"])
         return [self.weight * transport], {self.name: transport}

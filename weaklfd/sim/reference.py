@@ -28,7 +28,7 @@ def reference_agreement(
     task: str, effort_min, effort_max, seed: int = 0, variability: str = "realistic", cooccurrence: str = "random",
     per_label: int = REFERENCE_PER_LABEL, on_progress=None,
 ) -> dict:
-    """:func:`~weaklfd.metrics.demonstrators.agreement` of a fresh simulation of ``per_label`` demonstrations per label.
+    """:func:`~weaklfd.metrics.agreement.agreement` of a fresh simulation of ``per_label`` demonstrations per label.
 
     Args:
         task: ``dabbing`` or ``pouring``.

@@ -4,6 +4,11 @@ Each demonstration's posterior mean is decoded with another demonstration's imag
 of the batch, which may leave a row its own). With one demonstration per scene the decoder could take where and
 how hard a demonstration pressed from which scene it is in; these terms ask c to carry both. The image code is
 detached everywhere here, in the posterior too: with that path open the scene loss stalled.
+
+With ``swap_efforts`` the dabbing pair's decode also takes the effort axes (force, duration, speed) of c from
+other rows, the donors (``together``: one donor for all three; ``each``: one per axis): the dab must still come
+from the row's own spatial axes, and each part of the press from its own axis' donor, so no concept may be read
+from another's axis.
 """
 
 from __future__ import annotations
@@ -16,7 +21,9 @@ import torch
 
 from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
-from weaklfd.nn.losses import dab_landmarks, pour_landmarks
+from weaklfd.losses.shape import press_signals
+from weaklfd.metrics.heuristics import DabbingThresholds
+from weaklfd.nn.losses import dab_landmarks, pour_landmarks, soft_extreme_times, soft_held_fraction
 from weaklfd.nn.physics import PhysicsEfforts
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.fast_fk import SerialArmKinematics
@@ -98,19 +105,43 @@ class RowMemo:
         return torch.stack([self.rows[k] for k in keys])
 
 
-def transported(step: Step) -> dict:
-    """The decode both terms read, once per step: ``perm``, the decoded and the own trajectories in radians and
-    newton metres (``positions``/``efforts``, ``own_positions``/``own_efforts``)."""
-    if "transported" not in step.cache:
+def effort_axes(net) -> list[int]:
+    """The latent axes of the task's effort groups (dabbing: force, duration, speed)."""
+    return [g.axis for g in net.schema.groups if g.modality == "effort"]
+
+
+SWAPS = ("none", "together", "each")  # where the transported decode takes c's effort axes from (module docstring)
+
+
+def transported(step: Step, swap_efforts: str = "none") -> dict:
+    """The decode the terms read, once per step and form: ``perm`` (the scenes), ``donors`` ((B, E): the row whose
+    value of each effort axis was decoded; the row itself for ``none``, one donor for all for ``together``, one per
+    axis for ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
+    (``positions``/``efforts``), and the own trajectories (``own_positions``/``own_efforts``)."""
+    key = f"transported_{swap_efforts}"
+    if key not in step.cache:
         net, batch = step.net, step.batch
         i = step.out["i"].detach()
         c = _posterior_mean(net, i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
-        positions, efforts = net.denormalize(net.decode(c, i[perm]))
+        axes = effort_axes(net)
+        rows = torch.arange(len(c), device=c.device)
+        donors = rows[:, None].repeat(1, len(axes))
+        decoded = c
+        if swap_efforts != "none":
+            draws = 1 if swap_efforts == "together" else len(axes)
+            noise = step.noise("transport_donor")
+            donors = torch.stack([torch.randperm(len(c), generator=noise) for _ in range(draws)], dim=1).to(c.device)
+            donors = donors.expand(len(c), len(axes))
+            decoded = c.clone()
+            for k, a in enumerate(axes):
+                decoded[:, a] = c[donors[:, k], a]
+        normalized = net.decode(decoded, i[perm])
+        positions, efforts = net.denormalize(normalized)
         own_positions, own_efforts = net.denormalize(batch[TRAJECTORY])
-        step.cache["transported"] = {"c": c, "perm": perm, "positions": positions, "efforts": efforts,
-                                     "own_positions": own_positions, "own_efforts": own_efforts}
-    return step.cache["transported"]
+        step.cache[key] = {"c": c, "perm": perm, "donors": donors, "decoded": normalized, "positions": positions,
+                           "efforts": efforts, "own_positions": own_positions, "own_efforts": own_efforts}
+    return step.cache[key]
 
 
 def moved_point_error(made: torch.Tensor, own: torch.Tensor, here: torch.Tensor, there: torch.Tensor, c: torch.Tensor):
@@ -123,6 +154,12 @@ def moved_point_error(made: torch.Tensor, own: torch.Tensor, here: torch.Tensor,
     return err[found].mean() if found.any() else c.sum() * 0.0
 
 
+def _swap(term: str, value) -> str:
+    if value not in SWAPS:
+        raise ConfigError(f"{term}: swap_efforts must be one of {', '.join(SWAPS)}, got {value!r}")
+    return value
+
+
 class Transport(LossTerm):
     """weight * D: the squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
     cubes were both found, 0 if none) of the transported trajectory's dab (the tool's lowest point, in the image)
@@ -130,11 +167,20 @@ class Transport(LossTerm):
 
     Args:
         weight: the term's weight.
+        swap_efforts: ``none``, ``together`` or ``each``: where the decode takes c's effort axes from (module
+            docstring); the dab's target is the row's own in every form.
     """
 
     name = "transport"
     summary = "dab transported to another scene"
     tasks = ("dabbing",)
+
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none"):
+        super().__init__(weight)
+        self.swap_efforts = _swap("Transport", swap_efforts)
+
+    def init_args(self) -> dict:
+        return {"weight": self.weight, "swap_efforts": self.swap_efforts}
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -146,7 +192,7 @@ class Transport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step)
+        t = transported(step, self.swap_efforts)
         made = dab_landmarks(t["positions"], *self._geometry)
         with torch.no_grad():
             own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"])
@@ -163,11 +209,27 @@ class PressTransport(LossTerm):
 
     Args:
         weight: the term's weight.
+        swap_efforts: ``none`` (the row's own force is the target), ``together`` (the effort axes' donor's force)
+            or ``each`` (a donor per effort axis: the decoded press's features, each against its axis' donor's:
+            the largest force (units of 20 N), the fraction of T the heuristics' press signals stay within the
+            duration band of their peak (:func:`~weaklfd.nn.losses.soft_held_fraction`) and when they peak, as a
+            fraction of T (:func:`~weaklfd.nn.losses.soft_extreme_times`), squared errors summed).
+        temperature: the smooth count's and the smooth peak time's temperature (``each``), in normalised units.
     """
 
     name = "press_transport"
     summary = "press transported to another scene"
     tasks = ("dabbing",)
+
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", temperature: float = 0.02):
+        super().__init__(weight)
+        self.swap_efforts = _swap("PressTransport", swap_efforts)
+        if not float(temperature) > 0:
+            raise ConfigError(f"PressTransport: temperature must be > 0, got {temperature}")
+        self.temperature = float(temperature)
+
+    def init_args(self) -> dict:
+        return {"weight": self.weight, "swap_efforts": self.swap_efforts, "temperature": self.temperature}
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -178,12 +240,32 @@ class PressTransport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step)
+        t = transported(step, self.swap_efforts)
         with torch.no_grad():
             own_force = self._own(self._physics.contact_force, t["own_positions"], t["own_efforts"])
-        err = (self._physics.contact_force(t["positions"], t["efforts"]) - own_force) / self._physics.force_scale
-        press = err.pow(2).sum(dim=(1, 2)).mean()
+        force = self._physics.contact_force(t["positions"], t["efforts"])
+        if self.swap_efforts == "each":
+            press = self._feature_error(step, t, force, own_force)
+        else:
+            err = (force - own_force[t["donors"][:, 0]]) / self._physics.force_scale
+            press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
+
+    def _feature_error(self, step: Step, t: dict, force: torch.Tensor, own_force: torch.Tensor) -> torch.Tensor:
+        """The ``each`` form's squared feature errors, each against its own effort axis' donor, averaged over B."""
+        groups = [g.name for g in step.net.schema.groups if g.modality == "effort"]
+        donor = {name: t["donors"][:, k] for k, name in enumerate(groups)}
+        band, scale = DabbingThresholds().band, self._physics.force_scale
+        made, own = press_signals(t["decoded"]), press_signals(step.batch[TRAJECTORY])
+        peak = force.norm(dim=-1).amax(dim=1) / scale
+        held = soft_held_fraction(made, band, self.temperature)
+        when = soft_extreme_times(made, self.temperature)[0]
+        with torch.no_grad():
+            own_peak = own_force.norm(dim=-1).amax(dim=1) / scale
+            own_held = (own >= own.amax(dim=1, keepdim=True) - band).float().mean(dim=1)
+            own_when = soft_extreme_times(own, self.temperature)[0]
+        err = (peak - own_peak[donor["force"]]).pow(2) + (held - own_held[donor["duration"]]).pow(2).sum(-1)
+        return (err + (when - own_when[donor["speed"]]).pow(2).sum(-1)).mean()
 
 
 class PourTransport(LossTerm):

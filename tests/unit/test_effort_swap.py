@@ -9,7 +9,7 @@ from datamodules import WeakLabelDataModule
 from weaklfd.errors import ConfigError
 from weaklfd.losses import Holding, PressTransport, Step, Transport
 from weaklfd.losses.shape import press_signals
-from weaklfd.losses.transport import effort_axes, transported
+from weaklfd.losses.transport import swapped_axes, transported
 from weaklfd.metrics.heuristics import held_steps
 from weaklfd.module import WeakLabelModule
 from weaklfd.nn.losses import held_loss, soft_held_fraction
@@ -42,7 +42,7 @@ def test_the_swapped_decode_takes_the_effort_axes_from_the_donor(batch):
     donor = t["donors"][:, 0]
     assert torch.equal(t["donors"], donor[:, None].expand(-1, 3))  # one donor for the three axes
     assert sorted(donor.tolist()) == list(range(len(c))) and donor.tolist() != list(range(len(c)))
-    axes = effort_axes(module.net)
+    axes = swapped_axes(module.net)
     assert axes == [2, 3, 4]  # force, duration, speed
     mixed = c.clone()
     mixed[:, axes] = c[donor][:, axes]

@@ -9,12 +9,14 @@ import torch
 from datamodules import WeakLabelDataModule
 from datamodules.datamodule import load_local
 from weaklfd.errors import ConfigError
-from weaklfd.losses import PourTransport
+from weaklfd.losses import PourTransport, Step
+from weaklfd.losses.transport import transported
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.module import WeakLabelModule
-from weaklfd.nn.losses import pour_landmarks
+from weaklfd.nn.losses import pour_landmarks, pour_manner
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.kinematics import PR2Arm
+from weaklfd.schema import IMAGE, TRAJECTORY
 
 
 def term(name: str, **init_args) -> dict:
@@ -62,3 +64,46 @@ def test_it_is_for_pouring_and_its_spec_rebuilds_it():
         WeakLabelModule(losses=[term("PourTransport", weight=1.0)])
     spec = PourTransport(weight=3.0, rim_z=0.75).spec()
     assert spec == {"class_path": "weaklfd.losses.PourTransport", "init_args": {"weight": 3.0, "rim_z": 0.75}}
+
+
+def test_the_manner_is_what_the_side_and_amount_heuristics_read(dataset_dir):
+    from weaklfd.metrics.heuristics import pour_pose, side_class
+
+    rows = load_local(dataset_dir, "pouring", split="train").with_format("numpy")[:8]
+    q = torch.from_numpy(rows["joint_positions"]).float()
+    arm = PR2Arm(dtype=torch.float32)
+    manner = pour_manner(q, arm)
+    _, tilt = pour_pose(q, arm)
+    torch.testing.assert_close(manner[:, 0], tilt.amax(dim=1), atol=2e-3, rtol=0)
+    assert torch.equal((manner[:, 1] > manner[:, 2]).long(), side_class(q, arm))
+    torch.testing.assert_close(manner[:, 1:].norm(dim=-1), torch.ones(8))
+
+
+def test_a_swapped_manner_is_scored_against_the_donors(dataset_dir):
+    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
+    dm.setup("fit")
+    batch = next(iter(dm.train_dataloader()))
+    torch.manual_seed(0)
+    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
+        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, swap_manner="together", manner_weight=1.0)])
+    loss, logs, _ = module._losses(batch, "train")
+    assert float(logs["train/pour_manner"].detach()) > 0 and torch.isfinite(loss)
+    out = module.net(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    step = Step(module.net, batch, out, "train", lambda name: module._noise(f"train_{name}", 0))
+    t = transported(step, "together")
+    donor, c = t["donors"][:, 0], t["c"]
+    mixed = c.clone()
+    mixed[:, [1, 2]] = c[donor][:, [1, 2]]  # side and amount from the donor, the cup axis the row's own
+    torch.testing.assert_close(t["decoded"], module.net.decode(mixed, out["i"].detach()[t["perm"]]))
+    term_ = module.losses["pour_transport"]
+    _, values = term_(step)
+    own = pour_manner(t["own_positions"], PR2Arm(dtype=torch.float32))
+    expected = (pour_manner(t["positions"], PR2Arm(dtype=torch.float32)) - own[donor]).pow(2).sum(-1).mean()
+    torch.testing.assert_close(values["pour_manner"], expected, atol=1e-4, rtol=1e-3)
+
+
+@pytest.mark.parametrize("kwargs, message", [({"swap_manner": "each"}, "swap_manner must be none or together"),
+                                             ({"manner_weight": -1.0}, "manner_weight must be a number >= 0")])
+def test_bad_manner_settings_are_one_config_error(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        PourTransport(**kwargs)

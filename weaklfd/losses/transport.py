@@ -23,7 +23,8 @@ from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
 from weaklfd.losses.shape import press_signals
 from weaklfd.metrics.heuristics import DabbingThresholds
-from weaklfd.nn.losses import dab_landmarks, pour_landmarks, soft_extreme_times, soft_held_fraction
+from weaklfd.metrics.points import SPATIAL
+from weaklfd.nn.losses import dab_landmarks, pour_landmarks, pour_manner, soft_extreme_times, soft_held_fraction
 from weaklfd.nn.physics import PhysicsEfforts
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.fast_fk import SerialArmKinematics
@@ -105,9 +106,10 @@ class RowMemo:
         return torch.stack([self.rows[k] for k in keys])
 
 
-def effort_axes(net) -> list[int]:
-    """The latent axes of the task's effort groups (dabbing: force, duration, speed)."""
-    return [g.axis for g in net.schema.groups if g.modality == "effort"]
+def swapped_axes(net) -> list[int]:
+    """The latent axes a swapped decode takes from donors: the task's groups that are not spatial (dabbing: force,
+    duration, speed; pouring: side, amount)."""
+    return [g.axis for g in net.schema.groups if g.modality != SPATIAL]
 
 
 SWAPS = ("none", "together", "each")  # where the transported decode takes c's effort axes from (module docstring)
@@ -115,7 +117,7 @@ SWAPS = ("none", "together", "each")  # where the transported decode takes c's e
 
 def transported(step: Step, swap_efforts: str = "none") -> dict:
     """The decode the terms read, once per step and form: ``perm`` (the scenes), ``donors`` ((B, E): the row whose
-    value of each effort axis was decoded; the row itself for ``none``, one donor for all for ``together``, one per
+    value of each of :func:`swapped_axes` was decoded; the row itself for ``none``, one donor for all for ``together``, one per
     axis for ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
     (``positions``/``efforts``), and the own trajectories (``own_positions``/``own_efforts``)."""
     key = f"transported_{swap_efforts}"
@@ -124,7 +126,7 @@ def transported(step: Step, swap_efforts: str = "none") -> dict:
         i = step.out["i"].detach()
         c = _posterior_mean(net, i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
-        axes = effort_axes(net)
+        axes = swapped_axes(net)
         rows = torch.arange(len(c), device=c.device)
         donors = rows[:, None].repeat(1, len(axes))
         decoded = c
@@ -253,7 +255,7 @@ class PressTransport(LossTerm):
 
     def _feature_error(self, step: Step, t: dict, force: torch.Tensor, own_force: torch.Tensor) -> torch.Tensor:
         """The ``each`` form's squared feature errors, each against its own effort axis' donor, averaged over B."""
-        groups = [g.name for g in step.net.schema.groups if g.modality == "effort"]
+        groups = [g.name for g in step.net.schema.groups if g.modality != SPATIAL]
         donor = {name: t["donors"][:, k] for k, name in enumerate(groups)}
         band, scale = DabbingThresholds().band, self._physics.force_scale
         made, own = press_signals(t["decoded"]), press_signals(step.batch[TRAJECTORY])
@@ -273,23 +275,37 @@ class PourTransport(LossTerm):
     row's own pour point lies relative to the cup it poured into (the nearer of the two, by colour), relative to
     the same-coloured cup of the other scene: which cup, and where at it, come from c.
 
+    With ``swap_manner: together`` the decode takes c's side and amount axes from a donor row: the cup stays the
+    row's own, the place at it becomes the donor's, and ``manner_weight`` scores the donor's manner as the side and
+    amount heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`: the largest tilt, in rad, and the gripper's
+    direction in the table plane, squared errors summed).
+
     Args:
         weight: the term's weight.
         rim_z: the cups' rim height (m, base_link), onto which the pour point is dropped (the simulator's 0.80).
+        swap_manner: ``none`` or ``together``.
+        manner_weight: the manner error's weight (0: not scored).
     """
 
     name = "pour_transport"
     summary = "pour transported to another scene"
     tasks = ("pouring",)
 
-    def __init__(self, weight: float = 1.0, rim_z: float = 0.80):
+    def __init__(self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0):
         super().__init__(weight)
         if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
             raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
-        self.rim_z = float(rim_z)
+        if swap_manner not in ("none", "together"):
+            raise ConfigError(f"PourTransport: swap_manner must be none or together, got {swap_manner!r}")
+        if isinstance(manner_weight, bool) or not isinstance(manner_weight, (int, float)) or not manner_weight >= 0:
+            raise ConfigError(f"PourTransport: manner_weight must be a number >= 0, got {manner_weight!r}")
+        self.rim_z, self.swap_manner, self.manner_weight = float(rim_z), swap_manner, float(manner_weight)
 
     def init_args(self) -> dict:
-        return {"weight": self.weight, "rim_z": self.rim_z}
+        out = {"weight": self.weight, "rim_z": self.rim_z}
+        if self.swap_manner != "none" or self.manner_weight:
+            out.update(swap_manner=self.swap_manner, manner_weight=self.manner_weight)
+        return out
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -298,19 +314,31 @@ class PourTransport(LossTerm):
         self._geometry = (arm, Kinect2Camera())
         self._search = SerialArmKinematics(arm)
         self._own = RowMemo()  # the demonstration's own pour point
+        self._own_manner = RowMemo()
 
     def _pour_point(self, positions: torch.Tensor) -> torch.Tensor:
         return pour_landmarks(positions, *self._geometry, self.rim_z, self._search)
 
+    def _manner(self, positions: torch.Tensor) -> torch.Tensor:
+        return pour_manner(positions, self._geometry[0], self._search)
+
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step)
+        t = transported(step, self.swap_manner)
         made = self._pour_point(t["positions"])
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])
         cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
-        rows = torch.arange(len(cups))
+        rows, donor = torch.arange(len(cups)), t["donors"][:, 0]
         poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
-        transport = moved_point_error(made, own, cups[rows, poured], cups[t["perm"], poured], t["c"])
-        return [self.weight * transport], {self.name: transport}
+        # the donor's place at its cup, moved to the cup of the row's colour in the other scene
+        transport = moved_point_error(made, own[donor], cups[donor, poured[donor]], cups[t["perm"], poured], t["c"])
+        parts, logs = [self.weight * transport], {self.name: transport}
+        if self.manner_weight:
+            with torch.no_grad():
+                own_manner = self._own_manner(self._manner, t["own_positions"])
+            manner = (self._manner(t["positions"]) - own_manner[donor]).pow(2).sum(-1).mean()
+            parts.append(self.manner_weight * manner)
+            logs["pour_manner"] = manner
+        return parts, logs

@@ -93,3 +93,17 @@ def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=No
     uv, _ = camera.project(point)
     size = torch.tensor([camera.width - 1.0, camera.height - 1.0], dtype=uv.dtype)
     return (uv / size * 2 - 1).to(positions.dtype)
+
+
+def pour_manner(positions: torch.Tensor, arm, search=None) -> torch.Tensor:
+    """(B, T, 7) joint positions (rad) -> (B, 3) what the side and amount heuristics read at the container's
+    largest tilt: the tilt (rad) and the gripper's (tool x axis) |x| and |y| in base_link, as a unit vector in the
+    table plane; differentiable in the positions of that step (found without gradient). Arguments as
+    :func:`dab_landmarks`'s."""
+    with torch.no_grad():
+        at = (search or arm).tool_pose(positions.detach())[..., 2, 2].argmin(dim=1)  # the largest tilt from upright
+    pose = arm.tool_pose(positions[torch.arange(len(positions)), at])  # (B, 4, 4)
+    tilt = torch.arccos(pose[:, 2, 2].clamp(-1.0 + 1e-6, 1.0 - 1e-6))
+    gripper = pose[:, :2, 0].abs()
+    gripper = gripper / gripper.norm(dim=-1, keepdim=True).clamp(min=1e-6)
+    return torch.cat([tilt[:, None], gripper], dim=-1).to(positions.dtype)

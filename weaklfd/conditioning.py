@@ -363,6 +363,36 @@ def sample_product(
     return mean + spread * _randn(n, g.latent_dim, mean, generator) @ tril.T
 
 
+def sample_marginal_product(
+    g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
+    emphasis: float = 1.0,
+) -> Tensor:
+    """(n, Z) from the product of the specified labels' Gaussians, each first marginalised off the axes of the
+    *other* specified groups: label y_j speaks for its own axis and for the axes no label was given for.
+
+    With one label per demonstration, a label's Gaussian also spans the other groups' axes only through which
+    labels its few demonstrations happened to co-occur with; in :func:`sample_product` such a Gaussian can be the
+    sharpest on another specified group's axis and overrule that group's own label (measured: "left soft long
+    fast" drawn slow because the ``left`` demonstrations were). Here every specified axis is drawn from its own
+    label's precision alone, and the unspecified axes (the free ones included) from all of theirs. One label:
+    Algorithm 1. ``spread`` and ``emphasis`` as in :func:`sample_product`.
+    """
+    z = g.latent_dim
+    specified = {g.group_axes[j] for j in spec}
+    precision = g.means.new_zeros(z, z)
+    shift = g.means.new_zeros(z)
+    for j in sorted(spec):
+        g._check_label(j, spec[j])
+        keep = torch.tensor([a for a in range(z) if a not in specified or a == g.group_axes[j]])
+        inv = torch.linalg.inv(g.covariances[j, spec[j]][keep][:, keep])  # the marginal's precision
+        precision[keep[:, None], keep[None, :]] += inv
+        shift[keep] += inv @ g.means[j, spec[j]][keep]
+    cov = torch.linalg.inv(precision)
+    mean = cov @ shift + g.emphasis_shift(spec, emphasis)
+    tril = torch.linalg.cholesky((cov + cov.T) / 2)
+    return mean + spread * _randn(n, z, mean, generator) @ tril.T
+
+
 PAPER_DRAWS = {"spread": 1.0, "emphasis": 1.0}  # every sampler's latent-draw settings, at the paper's values
 
 
@@ -385,7 +415,7 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
     return "".join(f", {p}" for p in parts)
 
 
-SAMPLERS = ("paper", "conditional", "product", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
+SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
 DEFAULT_SAMPLER = "product"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
 
 

@@ -62,9 +62,9 @@ def test_study_writes_tables_metrics_and_figures(study, recipes):
     assert "## Scene following" in tables and f"--recipes {recipes}" in tables  # the regenerate line names them
     assert summary["recipes"] == str(recipes)
     pooled = summary["variants"]["vae_weak"]
-    assert set(pooled["composition_by_sampler"]) == {"paper", "conditional", "product", "mixture"}
+    assert set(pooled["composition_by_sampler"]) == {"paper", "conditional", "product", "marginal", "mixture"}
     assert set(pooled["single_by_sampler"]["mixture"]) == set(pooled["single"])  # the mixture draws single labels too
-    assert "| Model | paper | conditional | product | mixture |" in tables and "### Single labels by sampler" in tables
+    assert "| Model | paper | conditional | product | marginal | mixture |" in tables and "### Single labels by sampler" in tables
     assert {"corr", "offset_error", "image_code_std"} <= set(pooled["scene_following"])
     shares = summary["demonstrators"]["labels"]  # the build's reference, recorded once
     assert pooled["single"]["soft"]["demonstrators"] == shares["soft"]["share"]

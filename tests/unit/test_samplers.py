@@ -5,7 +5,9 @@ from __future__ import annotations
 import pytest
 import torch
 
-from weaklfd.conditioning import LabelGaussians, aggregate_gaussian, sample_conditional, sample_product, sample_single
+from weaklfd.conditioning import (
+    LabelGaussians, aggregate_gaussian, sample_conditional, sample_marginal_product, sample_product, sample_single,
+)
 
 
 def _gaussians(seed: int = 0) -> LabelGaussians:
@@ -57,7 +59,26 @@ def test_product_of_gaussians_matches_the_closed_form_and_one_label_is_algorithm
     assert torch.allclose(one.mean(0), g.means[2, 1], atol=0.03)
 
 
-@pytest.mark.parametrize("sampler", [sample_conditional, sample_product])
+def test_the_marginal_product_lets_each_label_alone_speak_for_its_own_axis():
+    # axis 0: group 0, axis 1: group 1, axis 2: free. The group-0 label's demonstrations happened to sit sharply
+    # at -5 on group 1's axis; the group-1 label asks for +2 there, broadly.
+    means = torch.tensor([[[1.0, -5.0, 0.5], [0.0, 0.0, 0.0]], [[0.0, 2.0, -0.5], [0.0, 0.0, 0.0]]], dtype=torch.float64)
+    covs = torch.stack([torch.diag(torch.tensor(d, dtype=torch.float64)) for d in
+                        ([0.2, 0.01, 1.0], [1.0, 1.0, 1.0], [1.0, 0.5, 1.0], [1.0, 1.0, 1.0])]).reshape(2, 2, 3, 3)
+    g = LabelGaussians(means, covs, torch.full((2, 2), 10.0, dtype=torch.float64), (2, 2), (0, 1))
+    spec = {0: 0, 1: 0}
+    product = sample_product(g, spec, 40000, torch.Generator().manual_seed(0))
+    assert float(product[:, 1].mean()) < -4.5  # the product: group 0's label overrules group 1's on its own axis
+    c = sample_marginal_product(g, spec, 40000, torch.Generator().manual_seed(0))
+    assert float(c[:, 0].mean()) == pytest.approx(1.0, abs=0.02) and float(c[:, 0].var()) == pytest.approx(0.2, rel=0.05)
+    assert float(c[:, 1].mean()) == pytest.approx(2.0, abs=0.02) and float(c[:, 1].var()) == pytest.approx(0.5, rel=0.05)
+    assert float(c[:, 2].mean()) == pytest.approx(0.0, abs=0.02)  # the free axis: both labels' precisions (1 and 1)
+    assert float(c[:, 2].var()) == pytest.approx(0.5, rel=0.05)
+    one = sample_marginal_product(_gaussians(), {2: 1}, 60000, torch.Generator().manual_seed(0))
+    assert torch.allclose(one.mean(0), _gaussians().means[2, 1], atol=0.03)  # one label: Algorithm 1
+
+
+@pytest.mark.parametrize("sampler", [sample_conditional, sample_product, sample_marginal_product])
 def test_samplers_refuse_unknown_labels_and_are_reproducible(sampler):
     g = _gaussians()
     with pytest.raises(ValueError, match="label index 2 out of range"):
@@ -76,6 +97,7 @@ def _every_sampler(g: LabelGaussians, spec: dict[int, int], n: int, seed: int, s
         "paper": sample_composition(g, spec, n, standard_normal_prior(g.latent_dim), gen(), spread),
         "conditional": sample_conditional(g, spec, n, gen(), spread),
         "product": sample_product(g, spec, n, gen(), spread),
+        "marginal": sample_marginal_product(g, spec, n, gen(), spread),
     }
 
 
@@ -87,7 +109,7 @@ def test_spread_scales_every_draw_about_its_mean_and_one_is_the_default():
     none = _every_sampler(g, spec, 5, 3, 0.0)
     assert torch.equal(full["single"], sample_single(g, 0, 1, 4000, torch.Generator().manual_seed(3)))  # 1: unchanged
     assert torch.allclose(none["single"], g.means[0, 1].expand(5, -1))  # 0: the label's mean, every draw
-    for name in ("single", "paper", "conditional", "product"):  # the same noise, half the deviation from the mean
+    for name in ("single", "paper", "conditional", "product", "marginal"):  # the same noise, half the deviation from the mean
         mean = none[name][:1]
         if name == "paper":
             assert torch.allclose(half[name][:, :2] - mean[:, :2], 0.5 * (full[name][:, :2] - mean[:, :2])), name
@@ -124,6 +146,7 @@ def test_emphasis_shifts_only_the_specified_axes_away_from_the_group_midpoint():
     single_shift[0] = shift[0]  # one label: only its own axis
     for name, draw, expected in (
         ("product", lambda e: sample_product(g, spec, 50, gen(), emphasis=e), shift),
+        ("marginal", lambda e: sample_marginal_product(g, spec, 50, gen(), emphasis=e), shift),
         ("paper", lambda e: sample_composition(g, spec, 50, prior, gen(), emphasis=e), shift),
         ("single", lambda e: sample_single(g, 0, 1, 50, gen(), emphasis=e), single_shift),
     ):

@@ -15,7 +15,10 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_product, sample_single
+from weaklfd.conditioning import (
+    DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_marginal_product,
+    sample_product, sample_single,
+)
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
 from weaklfd.model.config import ModelConfig
 from weaklfd.nn.encoders import ImageEncoder, PosteriorMLP, TrajectoryEncoder
@@ -182,7 +185,8 @@ class WeakLabelNet(nn.Module):
             sampler: how a composition is sampled (:data:`~weaklfd.conditioning.SAMPLERS`): ``paper``
                 (Algorithm 2: each specified axis from its label's Gaussian, the prior elsewhere),
                 ``conditional`` (the other axes from the aggregate posterior given the specified ones),
-                ``product`` (the product of the labels' Gaussians), ``mixture`` (each label as a mixture over
+                ``product`` (the product of the labels' Gaussians), ``marginal`` (the product of each label's
+                Gaussian marginalised off the other specified groups' axes), ``mixture`` (each label as a mixture over
                 its training demonstrations' codes, :mod:`weaklfd.label_mixtures`; one label too).
             spread: scale of the draws' deviation from their Gaussian's mean (1: the paper; 0: the means).
             emphasis: how far each specified label is pushed along its axis away from its group's other
@@ -207,6 +211,8 @@ class WeakLabelNet(nn.Module):
             c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread, emphasis)
         elif sampler == "conditional":
             c = sample_conditional(self.label_gaussians, spec, n, generator, spread, emphasis)
+        elif sampler == "marginal":
+            c = sample_marginal_product(self.label_gaussians, spec, n, generator, spread, emphasis)
         else:
             c = sample_product(self.label_gaussians, spec, n, generator, spread, emphasis)
         c = c.to(self.channel_min.device, self.channel_min.dtype)

@@ -29,10 +29,10 @@ model:
       init_args: {temperature: 0.02, weight: 10.0}
     - class_path: weaklfd.losses.Independence  # paper: none; the concept axes' dependence (normalised HSIC)
       init_args: {weight: 1000.0}
-    - class_path: weaklfd.losses.Transport  # paper: none; the dab decoded from c in another scene keeps its place relative to the cube
-      init_args: {weight: 1000.0}
-    - class_path: weaklfd.losses.PressTransport  # paper: none; the trajectory decoded from c in another scene applies the demonstration's own force
-      init_args: {weight: 10.0}
+    - class_path: weaklfd.losses.Transport  # paper: none; c decoded in another scene, its effort axes each from another row, dabs at its own place relative to the cube
+      init_args: {weight: 1000.0, swap_efforts: each}
+    - class_path: weaklfd.losses.PressTransport  # paper: none; ... and presses with each effort axis' row's peak force, held time and peak time
+      init_args: {weight: 300.0, swap_efforts: each}
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -40,6 +40,9 @@ def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:
 
 # loss terms a committed recipe gained after the freeze: left out here, tested on their own
 AFTER_FREEZE = {"pour_transport": "tests/unit/test_pour_transport.py"}
+# settings a frozen term gained in the recipes after the freeze: computed here as they were frozen, the new form
+# tested on its own (tests/unit/test_effort_swap.py)
+FROZEN_SETTINGS = {"transport": {"swap_efforts": "none"}, "press_transport": {"swap_efforts": "none", "weight": 10.0}}
 
 
 def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:
@@ -52,7 +55,8 @@ def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:
         name = TERMS[spec["class_path"].rsplit(".", 1)[1]].name
         assert name in logged or name in AFTER_FREEZE, f"{name}: not frozen, and not listed in AFTER_FREEZE"
         if name in logged:
-            kept.append(spec)
+            init_args = {**(spec.get("init_args") or {}), **FROZEN_SETTINGS.get(name, {})}
+            kept.append({**spec, "init_args": init_args})
     return kept
 
 

@@ -85,24 +85,26 @@ def test_a_swapped_manner_is_scored_against_the_donors(dataset_dir):
     batch = next(iter(dm.train_dataloader()))
     torch.manual_seed(0)
     module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
-        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, swap_manner="together", manner_weight=1.0)])
+        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, swap_manner="each", manner_weight=1.0)])
     loss, logs, _ = module._losses(batch, "train")
     assert float(logs["train/pour_manner"].detach()) > 0 and torch.isfinite(loss)
     out = module.net(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
     step = Step(module.net, batch, out, "train", lambda name: module._noise(f"train_{name}", 0))
-    t = transported(step, "together")
-    donor, c = t["donors"][:, 0], t["c"]
+    t = transported(step, "each")
+    side, amount, c = t["donors"][:, 0], t["donors"][:, 1], t["c"]
+    assert not torch.equal(side, amount)
     mixed = c.clone()
-    mixed[:, [1, 2]] = c[donor][:, [1, 2]]  # side and amount from the donor, the cup axis the row's own
+    mixed[:, 1], mixed[:, 2] = c[side, 1], c[amount, 2]  # side and amount each from its donor, the cup the row's own
     torch.testing.assert_close(t["decoded"], module.net.decode(mixed, out["i"].detach()[t["perm"]]))
     term_ = module.losses["pour_transport"]
     _, values = term_(step)
     own = pour_manner(t["own_positions"], PR2Arm(dtype=torch.float32))
-    expected = (pour_manner(t["positions"], PR2Arm(dtype=torch.float32)) - own[donor]).pow(2).sum(-1).mean()
+    target = torch.cat([own[amount, :1], own[side, 1:]], dim=1)  # the amount donor's tilt, the side donor's gripper
+    expected = (pour_manner(t["positions"], PR2Arm(dtype=torch.float32)) - target).pow(2).sum(-1).mean()
     torch.testing.assert_close(values["pour_manner"], expected, atol=1e-4, rtol=1e-3)
 
 
-@pytest.mark.parametrize("kwargs, message", [({"swap_manner": "each"}, "swap_manner must be none or together"),
+@pytest.mark.parametrize("kwargs, message", [({"swap_manner": "together"}, "swap_manner must be one of none, each"),
                                              ({"manner_weight": -1.0}, "manner_weight must be a number >= 0")])
 def test_bad_manner_settings_are_one_config_error(kwargs, message):
     with pytest.raises(ConfigError, match=message):

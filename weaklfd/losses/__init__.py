@@ -4,12 +4,12 @@ from weaklfd.losses.base import LossTerm, Step, build_terms
 from weaklfd.losses.independence import Independence
 from weaklfd.losses.paper import LatentRegularization, Reconstruction, WeakLabels
 from weaklfd.losses.scene import PositionAdversary, SceneLandmarks
-from weaklfd.losses.shape import Extremes, Holding, Timing
+from weaklfd.losses.shape import Extremes, Timing
 from weaklfd.losses.transport import PourTransport, PressTransport, Transport
 
 # the registry: a class path names one of these, and nothing else is built
 TERMS = {cls.__name__: cls for cls in (
-    Reconstruction, LatentRegularization, WeakLabels, SceneLandmarks, PositionAdversary, Extremes, Timing, Holding, Independence,
+    Reconstruction, LatentRegularization, WeakLabels, SceneLandmarks, PositionAdversary, Extremes, Timing, Independence,
     Transport, PressTransport, PourTransport,
 )}
 # the paper's loss with its dabbing weights (alpha 1, beta 0.1, gamma 10): what a module given no losses trains

@@ -1,7 +1,7 @@
 """Terms on the shape of a reconstruction over time: its extremes and when they happen (not in the paper).
 
 The summed MSE weighs a press's peak as one step of 240, so reconstructions flatten it, and the force label
-is the peak's height; the speed label is when the press peaks; the duration label is how long it stays near it.
+is the peak's height; the speed label is when the press peaks.
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import torch
 
 from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
-from weaklfd.metrics.heuristics import PRESS_JOINTS, DabbingThresholds
-from weaklfd.nn.losses import extremes_loss, held_loss, timing_loss
+from weaklfd.metrics.heuristics import PRESS_JOINTS
+from weaklfd.nn.losses import extremes_loss, timing_loss
 from weaklfd.schema import N_JOINTS, TRAJECTORY
 
 
@@ -60,32 +60,3 @@ class Timing(LossTerm):
 def press_signals(trajectory: torch.Tensor) -> torch.Tensor:
     """(B, T, 14) normalised trajectories -> (B, T, P) the heuristics' press signals (efforts rising with the press)."""
     return torch.stack([trajectory[..., N_JOINTS + j] * sign for j, sign in PRESS_JOINTS.items()], dim=-1)
-
-
-class Holding(LossTerm):
-    """weight * H: the squared error of how long the reconstructed press stays within the duration heuristic's band
-    of its peak, as a fraction of T (a sigmoid count, :func:`~weaklfd.nn.losses.held_loss`), against the
-    demonstration's own count, over the heuristics' press joints.
-
-    Args:
-        weight: the term's weight.
-        temperature: the sigmoid's temperature, in normalised units.
-    """
-
-    name = "held"
-    summary = "time held near the peak"
-    tasks = ("dabbing",)
-
-    def __init__(self, weight: float = 1.0, temperature: float = 0.02):
-        super().__init__(weight)
-        if not float(temperature) > 0:
-            raise ConfigError(f"Holding: temperature must be > 0, got {temperature}")
-        self.temperature = float(temperature)
-
-    def init_args(self) -> dict:
-        return {"weight": self.weight, "temperature": self.temperature}
-
-    def forward(self, step: Step):
-        band = DabbingThresholds().band
-        held = held_loss(press_signals(step.out["recon"]), press_signals(step.batch[TRAJECTORY]), band, self.temperature)
-        return [self.weight * held], {self.name: held}

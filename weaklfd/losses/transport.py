@@ -5,10 +5,10 @@ of the batch, which may leave a row its own). With one demonstration per scene t
 how hard a demonstration pressed from which scene it is in; these terms ask c to carry both. The image code is
 detached everywhere here, in the posterior too: with that path open the scene loss stalled.
 
-With ``swap_efforts`` the dabbing pair's decode also takes the effort axes (force, duration, speed) of c from
-other rows, the donors (``together``: one donor for all three; ``each``: one per axis): the dab must still come
-from the row's own spatial axes, and each part of the press from its own axis' donor, so no concept may be read
-from another's axis.
+With ``swap: each`` the decode also takes every axis of c that is not spatial (dabbing: force, duration, speed;
+pouring: side, amount) from another row, its own donor per axis: the dab or the cup must still come from the row's
+own spatial axes, and each part of the press or the pour from its own axis' donor, so no concept may be read from
+another's axis, and the decoder learns combinations no single demonstration shows.
 """
 
 from __future__ import annotations
@@ -112,15 +112,15 @@ def swapped_axes(net) -> list[int]:
     return [g.axis for g in net.schema.groups if g.modality != SPATIAL]
 
 
-SWAPS = ("none", "together", "each")  # where the transported decode takes c's effort axes from (module docstring)
+SWAPS = ("none", "each")  # where the transported decode takes c's non-spatial axes from (module docstring)
 
 
-def transported(step: Step, swap_efforts: str = "none") -> dict:
+def transported(step: Step, swap: str = "none") -> dict:
     """The decode the terms read, once per step and form: ``perm`` (the scenes), ``donors`` ((B, E): the row whose
-    value of each of :func:`swapped_axes` was decoded; the row itself for ``none``, one donor for all for ``together``, one per
-    axis for ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
+    value of each of :func:`swapped_axes` was decoded; the row itself for ``none``, a permutation per axis for
+    ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
     (``positions``/``efforts``), and the own trajectories (``own_positions``/``own_efforts``)."""
-    key = f"transported_{swap_efforts}"
+    key = f"transported_{swap}"
     if key not in step.cache:
         net, batch = step.net, step.batch
         i = step.out["i"].detach()
@@ -130,11 +130,9 @@ def transported(step: Step, swap_efforts: str = "none") -> dict:
         rows = torch.arange(len(c), device=c.device)
         donors = rows[:, None].repeat(1, len(axes))
         decoded = c
-        if swap_efforts != "none":
-            draws = 1 if swap_efforts == "together" else len(axes)
+        if swap == "each":
             noise = step.noise("transport_donor")
-            donors = torch.stack([torch.randperm(len(c), generator=noise) for _ in range(draws)], dim=1).to(c.device)
-            donors = donors.expand(len(c), len(axes))
+            donors = torch.stack([torch.randperm(len(c), generator=noise) for _ in axes], dim=1).to(c.device)
             decoded = c.clone()
             for k, a in enumerate(axes):
                 decoded[:, a] = c[donors[:, k], a]
@@ -156,9 +154,9 @@ def moved_point_error(made: torch.Tensor, own: torch.Tensor, here: torch.Tensor,
     return err[found].mean() if found.any() else c.sum() * 0.0
 
 
-def _swap(term: str, value) -> str:
+def _swap(term: str, value, name: str = "swap_efforts") -> str:
     if value not in SWAPS:
-        raise ConfigError(f"{term}: swap_efforts must be one of {', '.join(SWAPS)}, got {value!r}")
+        raise ConfigError(f"{term}: {name} must be one of {', '.join(SWAPS)}, got {value!r}")
     return value
 
 
@@ -169,8 +167,8 @@ class Transport(LossTerm):
 
     Args:
         weight: the term's weight.
-        swap_efforts: ``none``, ``together`` or ``each``: where the decode takes c's effort axes from (module
-            docstring); the dab's target is the row's own in every form.
+        swap_efforts: ``none`` or ``each``: where the decode takes c's effort axes from (module docstring); the
+            dab's target is the row's own in both.
     """
 
     name = "transport"
@@ -211,8 +209,8 @@ class PressTransport(LossTerm):
 
     Args:
         weight: the term's weight.
-        swap_efforts: ``none`` (the row's own force is the target), ``together`` (the effort axes' donor's force)
-            or ``each`` (a donor per effort axis: the decoded press's features, each against its axis' donor's:
+        swap_efforts: ``none`` (the row's own force over time is the target) or ``each`` (a donor per effort
+            axis: the decoded press's features, each against its axis' donor's:
             the largest force (units of 20 N), the fraction of T the heuristics' press signals stay within the
             duration band of their peak (:func:`~weaklfd.nn.losses.soft_held_fraction`) and when they peak, as a
             fraction of T (:func:`~weaklfd.nn.losses.soft_extreme_times`), squared errors summed).
@@ -249,7 +247,7 @@ class PressTransport(LossTerm):
         if self.swap_efforts == "each":
             press = self._feature_error(step, t, force, own_force)
         else:
-            err = (force - own_force[t["donors"][:, 0]]) / self._physics.force_scale
+            err = (force - own_force) / self._physics.force_scale
             press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
 
@@ -275,15 +273,15 @@ class PourTransport(LossTerm):
     row's own pour point lies relative to the cup it poured into (the nearer of the two, by colour), relative to
     the same-coloured cup of the other scene: which cup, and where at it, come from c.
 
-    With ``swap_manner: together`` the decode takes c's side and amount axes from a donor row: the cup stays the
-    row's own, the place at it becomes the donor's, and ``manner_weight`` scores the donor's manner as the side and
-    amount heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`: the largest tilt, in rad, and the gripper's
-    direction in the table plane, squared errors summed).
+    With ``swap_manner: each`` the decode takes c's side and amount axes each from a donor row (module docstring):
+    the cup stays the row's own, the place at it becomes the side donor's, and ``manner_weight`` scores the manner
+    as the heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`): the largest tilt (rad) against the amount
+    donor's, the gripper's direction in the table plane against the side donor's, squared errors summed.
 
     Args:
         weight: the term's weight.
         rim_z: the cups' rim height (m, base_link), onto which the pour point is dropped (the simulator's 0.80).
-        swap_manner: ``none`` or ``together``.
+        swap_manner: ``none`` or ``each``.
         manner_weight: the manner error's weight (0: not scored).
     """
 
@@ -295,8 +293,7 @@ class PourTransport(LossTerm):
         super().__init__(weight)
         if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
             raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
-        if swap_manner not in ("none", "together"):
-            raise ConfigError(f"PourTransport: swap_manner must be none or together, got {swap_manner!r}")
+        _swap("PourTransport", swap_manner, "swap_manner")
         if isinstance(manner_weight, bool) or not isinstance(manner_weight, (int, float)) or not manner_weight >= 0:
             raise ConfigError(f"PourTransport: manner_weight must be a number >= 0, got {manner_weight!r}")
         self.rim_z, self.swap_manner, self.manner_weight = float(rim_z), swap_manner, float(manner_weight)
@@ -330,15 +327,16 @@ class PourTransport(LossTerm):
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])
         cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
-        rows, donor = torch.arange(len(cups)), t["donors"][:, 0]
+        rows, (side, amount) = torch.arange(len(cups)), t["donors"].unbind(1)  # the donors of the side and amount axes
         poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
-        # the donor's place at its cup, moved to the cup of the row's colour in the other scene
-        transport = moved_point_error(made, own[donor], cups[donor, poured[donor]], cups[t["perm"], poured], t["c"])
+        # the side donor's place at its cup, moved to the cup of the row's colour in the other scene
+        transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], poured], t["c"])
         parts, logs = [self.weight * transport], {self.name: transport}
         if self.manner_weight:
             with torch.no_grad():
                 own_manner = self._own_manner(self._manner, t["own_positions"])
-            manner = (self._manner(t["positions"]) - own_manner[donor]).pow(2).sum(-1).mean()
+            target = torch.cat([own_manner[amount, :1], own_manner[side, 1:]], dim=1)  # tilt; gripper direction
+            manner = (self._manner(t["positions"]) - target).pow(2).sum(-1).mean()
             parts.append(self.manner_weight * manner)
             logs["pour_manner"] = manner
         return parts, logs

@@ -49,14 +49,6 @@ def soft_held_fraction(signals: torch.Tensor, band: float = 0.2, temperature: fl
     return inside.mean(dim=1)
 
 
-def held_loss(recon: torch.Tensor, target: torch.Tensor, band: float = 0.2, temperature: float = 0.02) -> torch.Tensor:
-    """Squared error of the (B, T, P) reconstructed press signals' held fraction (:func:`soft_held_fraction`)
-    against the target's hard count (steps within the band, as a fraction of T), summed over P, averaged over B."""
-    with torch.no_grad():
-        held = (target >= target.amax(dim=1, keepdim=True) - band).float().mean(dim=1)
-    return (soft_held_fraction(recon, band, temperature) - held).pow(2).sum(-1).mean()
-
-
 def dab_landmarks(positions: torch.Tensor, arm, camera, search=None) -> torch.Tensor:
     """(B, T, 7) joint positions (rad) -> (B, 2) the dab, the tool's lowest point, in the image in the
     landmarks' units ([-1, 1], -1 the first pixel and 1 the last), differentiable in the positions of the

@@ -416,7 +416,7 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
 
 
 SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
-DEFAULT_SAMPLER = "product"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
+DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
 
 
 class SamplerError(WeakLFDError, ValueError):
@@ -449,7 +449,7 @@ def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:
 
     Example:
         >>> resolve_sampler(None), resolve_sampler("paper")
-        ('product', 'paper')
+        ('marginal', 'paper')
     """
     sampler = DEFAULT_SAMPLER if sampler is None else sampler
     if sampler not in SAMPLERS:

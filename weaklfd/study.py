@@ -387,7 +387,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
             "",
             "`paper` is Algorithm 2 (the specified axes from their labels' Gaussians, the others from the prior); "
             "`conditional` draws the others from the aggregate posterior given the specified axes; `product` samples the "
-            "product of the labels' Gaussians; `mixture` the product of the labels' mixtures over their training "
+            "product of the labels' Gaussians; `marginal` the product of each label's Gaussian marginalised off the other "
+            "specified groups' axes; `mixture` the product of the labels' mixtures over their training "
             "demonstrations' codes (`weaklfd.label_mixtures`; runs saved before it have `-`).",
             "",
             "| Model | " + " | ".join(samplers) + " |",

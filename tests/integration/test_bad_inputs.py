@@ -306,7 +306,7 @@ CASES = {
     "generate-rate-zero": (lambda c: c.generate("--rate-hz", "0"), "--rate-hz must be a positive number"),
     "generate-rate-nan": (lambda c: c.generate("--rate-hz", "nan"), "--rate-hz must be a positive number"),
     "generate-rate-negative": (lambda c: c.generate("--rate-hz", "-10"), "--rate-hz must be a positive number"),
-    "generate-sampler-unknown": (lambda c: c.generate("--sampler", "magic"), "--sampler must be one of paper, conditional, product, mixture"),
+    "generate-sampler-unknown": (lambda c: c.generate("--sampler", "magic"), "--sampler must be one of paper, conditional, product, marginal, mixture"),
     "generate-spread-negative": (lambda c: c.generate("--spread", "-0.5"), "--spread must be a finite number >= 0"),
     "generate-spread-word": (lambda c: c.generate("--spread", "wide"), "--spread must be a number >= 0"),
     "generate-emphasis-negative": (lambda c: c.generate("--emphasis", "-2"), "--emphasis must be a finite number >= 0"),

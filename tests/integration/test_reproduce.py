@@ -121,7 +121,7 @@ def test_other_draws_evaluate_again_and_are_recorded(name, value, study, dataset
     assert re.search(r"vae_weak/seed_0\s+evaluate", cap.out) and "start fit" not in cap.out  # the draws are part of "current"
     assert json.loads((copy / "eval" / "vae" / "seed_0" / "metrics.json").read_text())[name] == value
     summary = json.loads((copy / "metrics.json").read_text())
-    assert summary[name] == value and summary["sampler"] == "product"  # both go into the charts' titles
+    assert summary[name] == value and summary["sampler"] == "marginal"  # both go into the charts' titles
     assert f"{name} {value:g}" in (copy / "tables.md").read_text() and f"--{name} {value:g}" in (copy / "tables.md").read_text()
     code, cap = _reproduce(copy, dataset_dir, recipes, capsys, "--no-train", "--no-figures", f"--{name}", str(value))
     assert code == 0 and "start" not in cap.out

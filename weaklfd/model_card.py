@@ -238,7 +238,9 @@ def _composition_table(metrics: dict) -> str:
         "Accuracy: the share of trajectories whose composed labels all match (mean ± std over scenes), for "
         "each sampler: `paper` is the paper's Algorithm 2 (the specified axes from their labels' Gaussians, "
         "the rest from the prior), `conditional` draws the rest from the aggregate posterior given the "
-        "specified axes, `product` samples the product of the labels' Gaussians. The model-index holds "
+        "specified axes, `product` samples the product of the labels' Gaussians, `marginal` the product of "
+        "each label's Gaussian marginalised off the other specified groups' axes, `mixture` draws around "
+        "the labels' training demonstrations' codes. The model-index holds "
         f"the default sampler's (`{default}`).{note}\n\n" + _table(header, rows) + _spatial_table(metrics)
     )
 

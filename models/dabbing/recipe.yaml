@@ -1,5 +1,4 @@
 # lightning.pytorch==2.6.6
-# model: written before the network and its loss terms were split, mapped onto them (weaklfd.model.upgrade)
 seed_everything: 0
 trainer:
   accelerator: auto
@@ -12,7 +11,7 @@ trainer:
     init_args:
       save_dir: runs
       name: vae_weak
-      version: readme
+      version: null
       prefix: ''
       flush_logs_every_n_steps: 100
   callbacks:
@@ -72,14 +71,14 @@ trainer:
   num_sanity_val_steps: null
   log_every_n_steps: 25
   enable_checkpointing: null
-  enable_progress_bar: null
+  enable_progress_bar: false
   enable_model_summary: null
   accumulate_grad_batches: 1
   gradient_clip_val: null
   gradient_clip_algorithm: null
   deterministic: true
   benchmark: null
-  inference_mode: true
+  inference_mode: false
   use_distributed_sampler: true
   profiler: null
   detect_anomaly: false
@@ -91,14 +90,6 @@ trainer:
   enable_autolog_hparams: true
   model_registry: null
 model:
-  lr: 0.001
-  betas:
-  - 0.9
-  - 0.999
-  eps: 1.0e-08
-  weight_decay: 0.0
-  discriminator_lr: 0.001
-  noise_seed: 0
   network:
     latent_dim: 8
     image_code_dim: 2
@@ -109,18 +100,14 @@ model:
     time_features: 6
     regularizer:
       class_path: weaklfd.nn.GaussianKL
-      init_args: {}
   losses:
   - class_path: weaklfd.losses.Reconstruction
     init_args:
       weight: 1.0
   - class_path: weaklfd.losses.LatentRegularization
     init_args:
-      weight: 1.0
       unaligned: 3.0
-      discriminator_hidden:
-      - 64
-      - 64
+      weight: 1.0
   - class_path: weaklfd.losses.WeakLabels
     init_args:
       weight: 300.0
@@ -135,17 +122,27 @@ model:
       weight: 100.0
   - class_path: weaklfd.losses.Timing
     init_args:
-      weight: 10.0
       temperature: 0.02
+      weight: 10.0
   - class_path: weaklfd.losses.Independence
     init_args:
       weight: 1000.0
   - class_path: weaklfd.losses.Transport
     init_args:
       weight: 1000.0
+      swap_efforts: each
   - class_path: weaklfd.losses.PressTransport
     init_args:
-      weight: 10.0
+      weight: 300.0
+      swap_efforts: each
+  lr: 0.001
+  betas:
+  - 0.9
+  - 0.999
+  eps: 1.0e-08
+  weight_decay: 0.0
+  discriminator_lr: 0.001
+  noise_seed: 0
 data:
   path: weak-label-lfd
   task: dabbing

@@ -2,8 +2,8 @@
 
 tests/golden/ holds, from the code before the split (``git show f555871:tests/golden/freeze.py``): every
 committed recipe's loss terms on two fixed batches per task (weights a pure function of each parameter's old
-name), and ``generate()`` of both committed exports as they were then (``models/pouring`` has since been
-replaced: the frozen one is kept in tests/golden/exports/pouring). Old parameter names reach the new module through the same
+name), and ``generate()`` of both committed exports as they were then (both have since been replaced under
+``models/``: the frozen ones are kept in tests/golden/exports/). Old parameter names reach the new module through the same
 mapping that loads old checkpoints (:func:`weaklfd.model.upgrade.upgrade_state`).
 """
 
@@ -96,7 +96,7 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
 
 
 # exports frozen then and since replaced under models/: the frozen one's weights and examples, kept here
-FROZEN_EXPORTS = {"pouring": GOLDEN / "exports" / "pouring"}
+FROZEN_EXPORTS = {"dabbing": GOLDEN / "exports" / "dabbing", "pouring": GOLDEN / "exports" / "pouring"}
 
 
 @pytest.mark.parametrize("task", ["dabbing", "pouring"])

@@ -250,7 +250,7 @@ def test_the_card_names_every_loss_term_the_recipe_turns_on():
     assert _loss_text(losses("paper/vae_weak.yaml"), ModelConfig()) == "Loss: 1.0 x MSE + 0.1 x regulariser + 10.0 x weak-label cross-entropy."
     text = _loss_text(losses("vae_weak.yaml"), ModelConfig(image_code_norm=True))
     assert "300.0 x weak-label cross-entropy + 100.0 x scene-position loss on i + 300.0 x position adversary on c + 100.0 x channel peak error" in text
-    assert "1000.0 x dab transported to another scene + 10.0 x press transported to another scene" in text
+    assert "1000.0 x dab transported to another scene + 300.0 x press transported to another scene" in text
     assert "standardised over the batch" in text
     assert "the recipe's" in _loss_text(None, ModelConfig())  # an export without its recipe says so
 

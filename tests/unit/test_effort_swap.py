@@ -8,9 +8,8 @@ import torch
 from datamodules import WeakLabelDataModule
 from weaklfd.errors import ConfigError
 from weaklfd.losses import PressTransport, Step, Transport
-from weaklfd.losses.shape import press_signals
 from weaklfd.losses.transport import swapped_axes, transported
-from weaklfd.metrics.heuristics import held_steps
+from weaklfd.metrics.heuristics import held_steps, press_signals
 from weaklfd.module import WeakLabelModule
 from weaklfd.nn.losses import soft_held_fraction
 from weaklfd.nn.physics import PhysicsEfforts
@@ -70,7 +69,7 @@ def test_each_effort_axis_has_its_own_donor_and_its_own_feature(batch):
 
 def test_the_smooth_held_count_is_the_duration_heuristics(batch):
     trajectory = batch[TRAJECTORY]
-    signals = press_signals(trajectory)
+    signals = press_signals(trajectory[..., N_JOINTS:])
     hard = (signals >= signals.amax(dim=1, keepdim=True) - 0.2).float().sum(dim=1).mean(-1)
     torch.testing.assert_close(hard, held_steps(trajectory[..., N_JOINTS:]))
     soft = soft_held_fraction(signals, 0.2, temperature=1e-4).mean(-1) * trajectory.shape[1]

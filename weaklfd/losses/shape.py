@@ -6,13 +6,10 @@ is the peak's height; the speed label is when the press peaks.
 
 from __future__ import annotations
 
-import torch
-
 from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
-from weaklfd.metrics.heuristics import PRESS_JOINTS
 from weaklfd.nn.losses import extremes_loss, timing_loss
-from weaklfd.schema import N_JOINTS, TRAJECTORY
+from weaklfd.schema import TRAJECTORY
 
 
 class Extremes(LossTerm):
@@ -56,7 +53,3 @@ class Timing(LossTerm):
         timing = timing_loss(step.out["recon"], step.batch[TRAJECTORY], self.temperature)
         return [self.weight * timing], {self.name: timing}
 
-
-def press_signals(trajectory: torch.Tensor) -> torch.Tensor:
-    """(B, T, 14) normalised trajectories -> (B, T, P) the heuristics' press signals (efforts rising with the press)."""
-    return torch.stack([trajectory[..., N_JOINTS + j] * sign for j, sign in PRESS_JOINTS.items()], dim=-1)

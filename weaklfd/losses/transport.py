@@ -21,15 +21,14 @@ import torch
 
 from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
-from weaklfd.losses.shape import press_signals
-from weaklfd.metrics.heuristics import DabbingThresholds
+from weaklfd.metrics.heuristics import DabbingThresholds, press_signals
 from weaklfd.metrics.points import SPATIAL
 from weaklfd.nn.losses import dab_landmarks, pour_landmarks, pour_manner, soft_extreme_times, soft_held_fraction
 from weaklfd.nn.physics import PhysicsEfforts
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.fast_fk import SerialArmKinematics
 from weaklfd.robot.kinematics import PR2Arm
-from weaklfd.schema import LANDMARKS, TRAJECTORY
+from weaklfd.schema import LANDMARKS, N_JOINTS, TRAJECTORY
 
 
 class _LatestCode:
@@ -106,10 +105,15 @@ class RowMemo:
         return torch.stack([self.rows[k] for k in keys])
 
 
+def swapped_groups(net) -> list:
+    """The groups whose axes a swapped decode takes from donors: the task's groups that are not spatial (dabbing:
+    force, duration, speed; pouring: side, amount), in axis order."""
+    return [g for g in net.schema.groups if g.modality != SPATIAL]
+
+
 def swapped_axes(net) -> list[int]:
-    """The latent axes a swapped decode takes from donors: the task's groups that are not spatial (dabbing: force,
-    duration, speed; pouring: side, amount)."""
-    return [g.axis for g in net.schema.groups if g.modality != SPATIAL]
+    """The latent axes of :func:`swapped_groups`."""
+    return [g.axis for g in swapped_groups(net)]
 
 
 SWAPS = ("none", "each")  # where the transported decode takes c's non-spatial axes from (module docstring)
@@ -253,10 +257,9 @@ class PressTransport(LossTerm):
 
     def _feature_error(self, step: Step, t: dict, force: torch.Tensor, own_force: torch.Tensor) -> torch.Tensor:
         """The ``each`` form's squared feature errors, each against its own effort axis' donor, averaged over B."""
-        groups = [g.name for g in step.net.schema.groups if g.modality != SPATIAL]
-        donor = {name: t["donors"][:, k] for k, name in enumerate(groups)}
+        donor = {g.name: t["donors"][:, k] for k, g in enumerate(swapped_groups(step.net))}
         band, scale = DabbingThresholds().band, self._physics.force_scale
-        made, own = press_signals(t["decoded"]), press_signals(step.batch[TRAJECTORY])
+        made, own = press_signals(t["decoded"][..., N_JOINTS:]), press_signals(step.batch[TRAJECTORY][..., N_JOINTS:])
         peak = force.norm(dim=-1).amax(dim=1) / scale
         held = soft_held_fraction(made, band, self.temperature)
         when = soft_extreme_times(made, self.temperature)[0]
@@ -327,7 +330,7 @@ class PourTransport(LossTerm):
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])
         cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
-        rows, (side, amount) = torch.arange(len(cups)), t["donors"].unbind(1)  # the donors of the side and amount axes
+        side, amount = t["donors"].unbind(1)  # the donors of the side and amount axes
         poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
         # the side donor's place at its cup, moved to the cup of the row's colour in the other scene
         transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], poured], t["c"])

@@ -69,7 +69,7 @@ def heuristic_geometry(metadata: dict) -> dict:
     return out
 
 
-def _press_signals(efforts_norm: torch.Tensor) -> torch.Tensor:
+def press_signals(efforts_norm: torch.Tensor) -> torch.Tensor:
     """(B, T, 7) normalised efforts -> (B, T, P) press signals, rising with the press for each joint."""
     cols = [efforts_norm[..., j] * sign for j, sign in PRESS_JOINTS.items()]
     return torch.stack(cols, dim=-1)
@@ -85,7 +85,7 @@ def force_class(efforts_norm: torch.Tensor, th: DabbingThresholds = DabbingThres
 
 def held_steps(efforts_norm: torch.Tensor, band: float = 0.2) -> torch.Tensor:
     """(B, T, 7) -> (B,) steps within [max - band, max], averaged over the heuristic joints."""
-    s = _press_signals(efforts_norm)  # (B, T, P)
+    s = press_signals(efforts_norm)  # (B, T, P)
     inside = s >= s.amax(dim=1, keepdim=True) - band
     return inside.sum(dim=1).float().mean(-1)
 
@@ -97,7 +97,7 @@ def duration_class(efforts_norm: torch.Tensor, th: DabbingThresholds = DabbingTh
 
 def steps_to_peak(efforts_norm: torch.Tensor) -> torch.Tensor:
     """(B, T, 7) -> (B,) time step of the maximal press effort, averaged over the heuristic joints."""
-    return _press_signals(efforts_norm).argmax(dim=1).float().mean(-1)
+    return press_signals(efforts_norm).argmax(dim=1).float().mean(-1)
 
 
 def speed_class(efforts_norm: torch.Tensor, th: DabbingThresholds = DabbingThresholds()) -> torch.Tensor:

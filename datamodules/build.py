@@ -32,8 +32,9 @@ from datamodules.card import SplitSummary, render_card
 from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import CARD_FILE, JOINT_COLUMNS, STATS_FILE, validate_columns, validate_dataset_dir
 from weaklfd.errors import DatasetError, WeakLFDError
+from weaklfd.limits import MAX_SCENE_REFERENCE
 from weaklfd.robot.metadata import write_metadata
-from weaklfd.schema import JOINT_NAMES, METADATA_FILE, REFERENCE_FILE, REFERENCE_PER_LABEL, T_STEPS, TASKS, VARIABILITIES, TaskSchema, task_schema
+from weaklfd.schema import JOINT_NAMES, METADATA_FILE, REFERENCE_FILE, REFERENCE_PER_LABEL, REFERENCE_SCENE_DEMOS, T_STEPS, TASKS, VARIABILITIES, TaskSchema, task_schema
 from weaklfd.sim.demonstrations import check_demos_per_label, recording_metadata
 from weaklfd.sim.labels import check_cooccurrence
 
@@ -182,6 +183,7 @@ def build_dataset(
     demos_per_label: int | None = None,
     cooccurrence: str = "random",
     reference_per_label: int = REFERENCE_PER_LABEL,
+    reference_scene_demos: int = REFERENCE_SCENE_DEMOS,
 ) -> Path:
     """Simulate every task and write the dataset folder.
 
@@ -202,6 +204,8 @@ def build_dataset(
             groups are drawn (weaklfd.sim.labels); default simulator only; recorded when balanced.
         reference_per_label: demonstrations per label of the demonstrators' reference simulation
             (``<task>/agreement.json``, :mod:`weaklfd.sim.reference`); 0 writes none. Default simulator only.
+        reference_scene_demos: about how many demonstrations the reference in the build's own test scenes
+            simulates (``test_scenes`` of agreement.json); 0: none. Written with the reference only.
 
     Returns:
         The folder written.
@@ -251,6 +255,9 @@ def build_dataset(
             check_demos_per_label(reference_per_label)
         except ValueError as err:
             raise DatasetError(f"reference: {err}") from None
+    n = reference_scene_demos
+    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= MAX_SCENE_REFERENCE:
+        raise DatasetError(f"reference in the test scenes: demonstrations must be an integer from 0 to {MAX_SCENE_REFERENCE}, got {n!r}")
 
     metadata = {task: recording_metadata(task, variability, cooccurrence) for task in tasks}
     if demos_per_label is not None:
@@ -268,12 +275,17 @@ def build_dataset(
             bar_id = bar.add_task(task, total=train + schema.test_scenes * len(schema.labels))
             splits_by_task[task] = simulate_task(task, seed, simulate_fn, lambda k, i=bar_id: bar.advance(i, k))
             if reference_per_label:
-                from weaklfd.sim.reference import reference_agreement
+                from weaklfd.sim.reference import reference_agreement, scene_reference_agreement, scene_reference_size
 
                 efforts = channel_stats(splits_by_task[task]["train"])["joint_efforts"]
                 ref_id = bar.add_task(f"{task} reference", total=reference_per_label * len(schema.labels))
                 references[task] = reference_agreement(task, efforts["min"], efforts["max"], seed, variability, cooccurrence,
                                                        reference_per_label, lambda k, i=ref_id: bar.advance(i, k))
+                if reference_scene_demos:
+                    scene_id = bar.add_task(f"{task} in test scenes", total=scene_reference_size(schema, reference_scene_demos))
+                    references[task]["test_scenes"] = scene_reference_agreement(
+                        task, efforts["min"], efforts["max"], seed, variability, reference_scene_demos,
+                        lambda k, i=scene_id: bar.advance(i, k))
         write_folder(tmp, splits_by_task, source="simulated", seed=seed, heuristic_thresholds=heuristic_thresholds,
                      metadata_by_task=metadata, reference_by_task=references)
         validate_dataset_dir(tmp)

@@ -41,11 +41,13 @@ def _shared(tmp_path_factory, name: str, make) -> Path:
 @pytest.fixture(scope="session")
 def dataset_dir(tmp_path_factory) -> Path:
     """Both tasks, simulated with seed 0, as `weaklfd data build` writes them, with a smaller demonstrators'
-    reference (10 per label, not 50: the file and its use are what the tests read, not its precision)."""
+    reference (10 per label, not 50; about 100 in the test scenes, not 1,000: the file and its use are what the
+    tests read, not its precision)."""
     from datamodules.build import build_dataset
 
     return _shared(tmp_path_factory, "weak-label-lfd",
-                   lambda folder: build_dataset(folder, seed=0, progress=False, reference_per_label=10))
+                   lambda folder: build_dataset(folder, seed=0, progress=False, reference_per_label=10,
+                                                reference_scene_demos=100))
 
 
 def fit(recipe: Path | str, data: Path, out: Path, *extra: str) -> int:

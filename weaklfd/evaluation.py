@@ -197,20 +197,30 @@ def ratio(acc: float | None, share: float | None) -> float | None:
     return float(acc) / float(share)
 
 
-def with_reference(entries: dict, shares: dict) -> dict:
+def with_reference(entries: dict, shares: dict, scene_shares: dict | None = None) -> dict:
     """``entries`` ({name: {acc_mean, ...}}) with each one's ``demonstrators`` share (``shares``: {name: {share,
-    rows}}) and ``ratio`` added, in place; a name the reference lacks gets None."""
+    rows}}) and ``ratio`` added, in place; a name the reference lacks gets None. With ``scene_shares`` (the
+    demonstrators in the same test scenes), ``demonstrators_scenes`` and ``ratio_scenes`` too."""
     for name, entry in entries.items():
         share = (shares.get(name) or {}).get("share")
         entry["demonstrators"] = share
         entry["ratio"] = ratio(entry.get("acc_mean"), share)
+        if scene_shares is not None:
+            share = (scene_shares.get(name) or {}).get("share")
+            entry["demonstrators_scenes"] = share
+            entry["ratio_scenes"] = ratio(entry.get("acc_mean"), share)
     return entries
 
 
 def reference_summary(reference: dict) -> dict:
-    """metrics.json's ``demonstrators``: where the reference comes from and its shares."""
-    keys = ("source", "rows", "per_label", "seed", "variability", "cooccurrence", "labels", "compositions", "composition_spatial")
-    return {k: reference[k] for k in keys if k in reference}
+    """metrics.json's ``demonstrators``: where the reference comes from and its shares (and ``test_scenes``, the
+    same demonstrators in the test scenes, where the build has it)."""
+    keys = ("source", "rows", "per_label", "seed", "variability", "cooccurrence", "scenes", "per_cell", "labels", "compositions",
+            "composition_spatial")
+    out = {k: reference[k] for k in keys if k in reference}
+    if reference.get("test_scenes"):
+        out["test_scenes"] = reference_summary(reference["test_scenes"])
+    return out
 
 
 def expected_offsets(module, labeler, demos: Demos) -> dict[tuple[int, int], np.ndarray]:
@@ -409,12 +419,11 @@ def evaluate_model(
         from weaklfd.sim.workspace import workspace_scenes
 
         workspace = workspace_scores(module, labeler, workspace_scenes(schema.task), num, seed, progress, **draws)
-    with_reference(single, reference["labels"])
-    for entries in single_by_sampler.values():
-        with_reference(entries, reference["labels"])
-    for entries in by_sampler.values():
-        with_reference(entries, reference["compositions"])
-    with_reference(spatial, reference.get("composition_spatial") or {})
+    in_scenes = reference.get("test_scenes") or {}
+    parts = {"labels": [single, *single_by_sampler.values()], "compositions": by_sampler.values(), "composition_spatial": [spatial]}
+    for part, sections in parts.items():
+        for entries in sections:
+            with_reference(entries, reference.get(part) or {}, (in_scenes.get(part) or {}) if in_scenes else None)
     following = scene_following_scores(module, labeler, scenes, train, num, seed, progress, **draws)
     codes_test, codes_train = posterior_codes(module, test, seed), posterior_codes(module, train, seed)
     axes = [g.axis for g in schema.groups]

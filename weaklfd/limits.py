@@ -19,6 +19,7 @@ from weaklfd.errors import WeakLFDError
 MAX_GENERATE = 1_000  # trajectories of one generate call (CLI and API), one float16 export check per scene and label
 MAX_EVALUATE = 10_000  # trajectories per test scene and label in an evaluation (the paper's: 1,000)
 MAX_DEMOS_PER_LABEL = 500  # simulated train demonstrations per label (the paper's: 10 dabbing, 20 pouring)
+MAX_SCENE_REFERENCE = 20_000  # simulated demonstrations of the reference in a build's test scenes (the default: about 1,000)
 MAX_DEVICES = 64  # Lightning devices of one fit
 MAX_MODEL_BYTES = 2 << 30  # a checkpoint or model.safetensors (the project's are 1-40 MB)
 MAX_JSON_BYTES = 16 << 20  # config.json, robot.json, stats.json, metrics.json, a card

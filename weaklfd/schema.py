@@ -25,6 +25,7 @@ COOCCURRENCES = ("random", "balanced")  # how a simulated demonstration's unlabe
 # the groups composed in the compositional experiment (paper: the three effort groups of dabbing)
 REFERENCE_FILE = "agreement.json"  # <dataset>/<task>/agreement.json: the demonstrators' reference (weaklfd.sim.reference)
 REFERENCE_PER_LABEL = 50  # demonstrations per label of a build's reference simulation
+REFERENCE_SCENE_DEMOS = 1000  # about this many in the test scenes for the reference there (weaklfd.sim.reference)
 COMPOSED_GROUPS: dict[str, tuple[str, ...]] = {"dabbing": ("force", "duration", "speed"), "pouring": ("cup", "side", "amount")}
 
 JOINT_NAMES: tuple[str, ...] = (

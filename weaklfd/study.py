@@ -133,6 +133,15 @@ def pool_runs(metrics: list[dict], reference: dict | None = None) -> dict:
     dis = {k: _mean_std([m["disentanglement"][k] for m in metrics]) for k in DIS_KEYS}
     groups = metrics[0]["disentanglement"]["axis_purity"]
     dis["axis_purity"] = {g: _mean_std([m["disentanglement"]["axis_purity"][g] for m in metrics]) for g in groups}
+    in_scenes = (reference or {}).get("test_scenes")
+    if in_scenes:  # the same demonstrators in the test scenes: a second share and ratio beside each entry
+        parts = {"labels": [single, *single_by_sampler.values()], "compositions": [composition, *by_sampler.values()],
+                 "composition_spatial": [spatial]}
+        for part, sections in parts.items():
+            for entries in sections:
+                for name, entry in entries.items():
+                    share = ((in_scenes.get(part) or {}).get(name) or {}).get("share")
+                    entry["demonstrators_scenes"], entry["ratio_scenes"] = share, ratio(entry["acc_mean"], share)
     return {
         "runs": len(metrics),
         "seeds": [m.get("train_seed") for m in metrics],
@@ -207,6 +216,31 @@ def _share(summary: dict, part: str, section: str, name: str) -> float | None:
     return next((e["demonstrators"] for e in entries if e.get("demonstrators") is not None), None)
 
 
+def _ratio_table(summary: dict, labels: list[str], combos: list[str], key: str = "") -> list[str]:
+    """Per variant, each label's and composition's pooled accuracy and ratio to the demonstrators' share:
+    the build's reference (``key`` ""), or the same demonstrators in the test scenes (``key`` "_scenes")."""
+    def share(part: str, section: str, name: str):
+        if key:
+            return (((summary.get("demonstrators") or {}).get("test_scenes") or {}).get(part) or {}).get(name, {}).get("share")
+        return _share(summary, part, section, name)
+
+    def cell(entry: dict | None) -> str:
+        return _ratio(entry and {"acc_mean": entry.get("acc_mean"), "ratio": entry.get("ratio" + key)})
+
+    def ratios(entries: dict) -> list[float]:
+        return [e["ratio" + key] for e in entries.values() if e.get("ratio" + key) is not None]
+
+    head = ["Model", *[f"`{l}`" for l in labels], *combos, "min ratio labels", "min ratio compositions"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    shares = [_f(share("labels", "single", l)) for l in labels] + [_f(share("compositions", "composition", c)) for c in combos]
+    lines.append(f"| demonstrators{' (test scenes)' if key else ''} | " + " | ".join(shares) + " | | |")
+    for v, p in summary["variants"].items():
+        cells = [cell(p["single"].get(l)) for l in labels] + [cell(p["composition"].get(c)) for c in combos]
+        low = [_x(min(r)) if r else "-" for r in (ratios(p["single"]), ratios(p["composition"]))]
+        lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells + low) + " |")
+    return lines
+
+
 def _reference_tables(task: str, summary: dict, labels: list[str]) -> list[str]:
     """The single labels, the compositions and (dabbing) the compositions of a spatial label against the
     demonstrators' shares: pooled accuracy (ratio accuracy / share)."""
@@ -226,15 +260,19 @@ def _reference_tables(task: str, summary: dict, labels: list[str]) -> list[str]:
         f"Compositions of {' x '.join(summary['composition_groups'])} with the `{summary.get('sampler') or 'default'}` sampler.",
         "",
     ]
-    head = ["Model", *[f"`{l}`" for l in labels], *combos, "min ratio labels", "min ratio compositions"]
-    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    shares = [_f(_share(summary, "labels", "single", l)) for l in labels]
-    shares += [_f(_share(summary, "compositions", "composition", c)) for c in combos]
-    lines.append("| demonstrators | " + " | ".join(shares) + " | | |")
-    for v, p in variants.items():
-        cells = [_ratio(p["single"].get(l)) for l in labels] + [_ratio(p["composition"].get(c)) for c in combos]
-        low = [_x(min(r)) if r else "-" for r in (_ratios(p["single"]), _ratios(p["composition"]))]
-        lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells + low) + " |")
+    lines += _ratio_table(summary, labels, combos)
+    in_scenes = reference.get("test_scenes") or {}
+    if in_scenes:
+        lines += [
+            "", "### Against the same demonstrators in the test scenes", "",
+            f"The same cells against {in_scenes.get('source', 'the demonstrators in the test scenes')}: "
+            f"{in_scenes.get('rows', '?')} demonstrations, judged as the generated ones are. The efforts the force, "
+            "duration and speed heuristics read depend on where the arm works, so the demonstrators meet them more or "
+            "less often in these scenes than over the whole workspace; this is the score of a model that copied the "
+            "demonstrators in the scenes it is judged in.",
+            "",
+        ]
+        lines += _ratio_table(summary, labels, combos, "_scenes")
     if task != "dabbing":  # pouring's compositions already hold its spatial groups
         return lines
     weak = [v for v in variants if v.endswith("_weak")] or list(variants)
@@ -242,19 +280,31 @@ def _reference_tables(task: str, summary: dict, labels: list[str]) -> list[str]:
     lines += ["", f"### The {len(names) or 'four-label'} compositions of a spatial label with {' x '.join(summary['composition_groups'])}", ""]
     if not names:
         return lines + ["Not measured: the runs' metrics.json have no `composition_spatial` (evaluated before it)."]
+    scene_part = (in_scenes.get("composition_spatial") or {}) if in_scenes else {}
     lines += [
         "The share of trajectories whose four labels all match (the README's example: `left hard long fast`), against "
-        "the demonstrators' share of the same composition: pooled accuracy (ratio).",
+        "the demonstrators' share of the same composition: pooled accuracy (ratio)"
+        + ("; after the slash the ratio to the same demonstrators in the test scenes." if scene_part else "."),
         "",
-        "| composition | demonstrators | " + " | ".join(PAPER_NAME(v) for v in weak) + " |",
-        "|" + "---|" * (len(weak) + 2),
+        "| composition | demonstrators |" + (" in the test scenes |" if scene_part else "") + " " + " | ".join(PAPER_NAME(v) for v in weak) + " |",
+        "|" + "---|" * (len(weak) + 2 + bool(scene_part)),
     ]
+
+    def cell(entry: dict | None) -> str:
+        text = _ratio(entry)
+        if scene_part and entry and entry.get("ratio_scenes") is not None:
+            text = text[:-1] + f" / {entry['ratio_scenes']:.2f}x)"
+        return text
+
     for name in names:
-        cells = [_ratio((variants[v].get("composition_spatial") or {}).get(name)) for v in weak]
-        lines.append(f"| {name} | {_f(_share(summary, 'composition_spatial', 'composition_spatial', name))} | " + " | ".join(cells) + " |")
-    for what, reduce in (("min ratio", min), ("mean ratio", np.mean)):
-        cells = [_x(float(reduce(r))) if (r := _ratios(variants[v].get("composition_spatial") or {})) else "-" for v in weak]
-        lines.append(f"| **{what}** | | " + " | ".join(cells) + " |")
+        cells = [cell((variants[v].get("composition_spatial") or {}).get(name)) for v in weak]
+        scene_cell = f" {_f((scene_part.get(name) or {}).get('share'))} |" if scene_part else ""
+        lines.append(f"| {name} | {_f(_share(summary, 'composition_spatial', 'composition_spatial', name))} |{scene_cell} " + " | ".join(cells) + " |")
+    for key, label in (("ratio", ""), ("ratio_scenes", ", test scenes")) if scene_part else (("ratio", ""),):
+        for what, reduce in (("min ratio", min), ("mean ratio", np.mean)):
+            found = {v: [e[key] for e in (variants[v].get("composition_spatial") or {}).values() if e.get(key) is not None] for v in weak}
+            cells = [_x(float(reduce(r))) if (r := found[v]) else "-" for v in weak]
+            lines.append(f"| **{what}{label}** | |" + (" |" if scene_part else "") + " " + " | ".join(cells) + " |")
     return lines
 
 
@@ -489,6 +539,14 @@ def write_study(
 
         reference = reference_summary(load_reference(data, task))
         reference["source"] += f" (read from {data}: the runs' metrics.json predate the reference)"
+    elif reference is not None and "test_scenes" not in reference and (Path(data) / task).is_dir():
+        from weaklfd.evaluation import reference_summary
+        from weaklfd.metrics.demonstrators import load_reference
+
+        in_scenes = load_reference(data, task).get("test_scenes")  # runs evaluated before the build had it
+        if in_scenes:
+            reference = {**reference, "test_scenes": reference_summary(in_scenes)}
+            reference["test_scenes"]["source"] += f" (read from {data}: the runs' metrics.json predate it)"
     summary = {
         "task": task,
         "data": "simulated (weaklfd data build), not the paper's recordings",

@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import json
+import math
 import shutil
 
+import numpy as np
 import pytest
+
+from datamodules.datamodule import load_local
 
 from weaklfd.cli import main
 from weaklfd.metrics.demonstrators import check_reference, load_reference
-from weaklfd.schema import task_schema
-from weaklfd.sim.reference import reference_agreement, reference_seed
+from weaklfd.schema import SIM_PREFIX, task_schema
+from weaklfd.sim.demonstrations import simulate_in_test_scenes
+from weaklfd.sim.reference import reference_agreement, reference_seed, scene_reference_agreement, scene_reference_size
 
 
 @pytest.mark.parametrize("task, spatial", [("dabbing", 32), ("pouring", 0)])
@@ -26,7 +31,35 @@ def test_the_build_writes_the_reference_of_its_own_demonstrators(dataset_dir, ta
         assert all(v["share"] is None or 0.0 <= v["share"] <= 1.0 for v in reference[part].values())
     efforts = json.loads((dataset_dir / task / "stats.json").read_text())["joint_efforts"]
     again = reference_agreement(task, efforts["min"], efforts["max"], 0, per_label=10)
+    in_scenes = reference.pop("test_scenes")
     assert json.loads(json.dumps(again)) == reference  # the file is that simulation, judged with the build's ranges
+    again = scene_reference_agreement(task, efforts["min"], efforts["max"], 0, demos=100)
+    assert json.loads(json.dumps(again)) == in_scenes  # and the same demonstrators in its test scenes
+
+
+@pytest.mark.parametrize("task", ["dabbing", "pouring"])
+def test_the_reference_in_the_test_scenes_holds_every_combination_alike_in_each(dataset_dir, task):
+    schema = task_schema(task)
+    rows = simulate_in_test_scenes(task, 0, per_cell=1)
+    test = load_local(dataset_dir, task, split="test").with_format("numpy")[:]
+    ids = sorted(set(test["scene_id"].tolist()))
+    assert sorted(set(rows["scene_id"])) == ids  # the build's own held-out scenes
+    truth = list(zip(rows["scene_id"], *(rows[SIM_PREFIX + "label_" + g.name] for g in schema.groups)))
+    assert len(truth) == len(set(truth)) == schema.test_scenes * math.prod(len(g.labels) for g in schema.groups)
+    np.testing.assert_allclose(np.stack(rows["object_px"])[::len(truth) // schema.test_scenes],
+                               np.stack([test["object_px"][test["scene_id"].tolist().index(s)] for s in ids]),
+                               atol=1e-4)  # the same objects where the test split has them
+    reference = json.loads((dataset_dir / task / "agreement.json").read_text())["test_scenes"]
+    assert reference["scenes"] == schema.test_scenes and reference["rows"] == scene_reference_size(schema, 100)
+    assert scene_reference_size(schema, 100) % len(truth) == 0
+
+
+def test_a_damaged_reference_in_the_test_scenes_is_refused(dataset_dir):
+    file = dataset_dir / "dabbing" / "agreement.json"
+    reference = json.loads(file.read_text())
+    reference["test_scenes"]["compositions"].pop("hard long fast")
+    with pytest.raises(ValueError, match=r"\(test_scenes\): 'compositions' should hold"):
+        check_reference(reference, task_schema("dabbing"), file)
 
 
 def test_without_the_file_the_reference_is_the_dataset_s_own_rows(dataset_dir, tmp_path):

@@ -72,6 +72,10 @@ def test_every_label_and_composition_stands_beside_the_demonstrators(metrics, da
             assert r["demonstrators"] == share
             assert r["ratio"] == (None if not share else pytest.approx(r["acc_mean"] / share))
             assert len(r["acc_per_scene"]) == 5
+            share = reference["test_scenes"][part][name]["share"]  # the same demonstrators in the test scenes
+            assert r["demonstrators_scenes"] == share
+            assert r["ratio_scenes"] == (None if not share else pytest.approx(r["acc_mean"] / share))
+    assert m["demonstrators"]["test_scenes"]["source"] == reference["test_scenes"]["source"]
 
 
 def test_workspace_scores_cover_the_workspace_scenes(metrics):

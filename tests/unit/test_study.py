@@ -137,3 +137,31 @@ def test_the_charts_mark_the_demonstrators_share_where_the_study_has_it(tmp_path
     for chart, name in ((composition_chart, "composition.png"), (single_label_chart, "single_labels.png")):
         with Image.open(chart(summary, tmp_path / name)) as image:
             assert image.size[0] > 400
+
+
+SCENES = {  # the same demonstrators in the test scenes: left 0.25, hard long fast 0.5, left hard long fast 0.1
+    "source": "the same demonstrators in the 2 test scenes, 3 of every label combination in each", "rows": 192, "scenes": 2,
+    "labels": {l: {"share": 0.25 if l == "left" else 0.5, "rows": 96} for l in SCHEMA.labels},
+    "compositions": {c: {"share": 0.5, "rows": 24} for c in COMBOS},
+    "composition_spatial": {"left soft short slow": {"share": 0.5, "rows": 12}, "left hard long fast": {"share": 0.1, "rows": 12}},
+}
+
+
+def test_the_test_scenes_reference_adds_a_second_ratio_and_table():
+    reference = {**REFERENCE, "test_scenes": SCENES}
+    pooled = pool_runs([_run(0), _run(1)], reference)
+    left = pooled["single"]["left"]
+    assert left["ratio"] == pytest.approx(1.25) and (left["demonstrators_scenes"], left["ratio_scenes"]) == (0.25, pytest.approx(2.0))
+    assert pooled["composition"]["hard long fast"]["ratio_scenes"] == pytest.approx(1.5)  # 0.75 / 0.5
+    assert pooled["composition_by_sampler"]["product"]["hard long fast"]["ratio_scenes"] == pytest.approx(1.5)
+    assert pooled["composition_spatial"]["left hard long fast"]["ratio_scenes"] == pytest.approx(2.0)  # 0.2 / 0.1
+    text = tables_markdown("dabbing", _summary({"vae_weak": pooled}, reference), [])
+    lines = text.splitlines()
+    assert "### Against the same demonstrators in the test scenes" in text and "192 demonstrations" in text
+    assert "| demonstrators (test scenes) | 0.25 | 0.50 |" in text
+    assert next(l for l in lines if l.startswith("| VAE-weak | 0.50 (2.00x) |")).endswith("| 0.75 (1.50x) | 2.00x | 1.00x |")
+    assert "| composition | demonstrators | in the test scenes | VAE-weak |" in text
+    assert "| left hard long fast | 0.40 | 0.10 | 0.20 (0.50x / 2.00x) |" in text
+    assert "| **min ratio, test scenes** | | | 1.00x |" in text  # left soft short slow: 0.5 / 0.5
+    plain = tables_markdown("dabbing", _summary({"vae_weak": pool_runs([_run(0), _run(1)])}, REFERENCE), [])
+    assert "Against the same demonstrators" not in plain and "(test scenes)" not in plain  # a build without it: as before

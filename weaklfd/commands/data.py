@@ -26,8 +26,8 @@ from weaklfd.console import cli_console
 from weaklfd.atomic import atomic_files
 from weaklfd.commands import bounded_int
 from weaklfd.errors import DatasetError
-from weaklfd.limits import MAX_DEMOS_PER_LABEL
-from weaklfd.schema import COOCCURRENCES, REFERENCE_PER_LABEL, TASKS, VARIABILITIES
+from weaklfd.limits import MAX_DEMOS_PER_LABEL, MAX_SCENE_REFERENCE
+from weaklfd.schema import COOCCURRENCES, REFERENCE_PER_LABEL, REFERENCE_SCENE_DEMOS, TASKS, VARIABILITIES
 
 DEFAULT_OUT = "weak-label-lfd"
 
@@ -67,7 +67,8 @@ def build(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     path = build_dataset(args.out, seed=args.seed, tasks=tuple(args.task or TASKS), overwrite=args.overwrite,
                          variability=args.variability, demos_per_label=args.demos_per_label,
-                         cooccurrence=args.cooccurrence, reference_per_label=args.reference_per_label)
+                         cooccurrence=args.cooccurrence, reference_per_label=args.reference_per_label,
+                         reference_scene_demos=args.reference_scene_demos)
     _summary(path, time.perf_counter() - start, "built")
     return 0
 
@@ -218,6 +219,10 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--reference-per-label", type=bounded_int(0, MAX_DEMOS_PER_LABEL), default=REFERENCE_PER_LABEL, metavar="N",
                    help=f"demonstrations per label of the demonstrators' reference, a separate simulation judged by the "
                         f"heuristics into <task>/agreement.json, 0 .. {MAX_DEMOS_PER_LABEL} (default {REFERENCE_PER_LABEL}; 0: none)")
+    p.add_argument("--reference-scene-demos", type=bounded_int(0, MAX_SCENE_REFERENCE), default=REFERENCE_SCENE_DEMOS, metavar="N",
+                   help=f"about N demonstrations of the same demonstrators in the build's own test scenes, every label "
+                        f"combination alike, judged into agreement.json's test_scenes, 0 .. {MAX_SCENE_REFERENCE} "
+                        f"(default {REFERENCE_SCENE_DEMOS}; 0: none)")
     p.set_defaults(run=build)
 
     p = actions.add_parser("import", help="package recordings: raw folders (datamodules/RAW_LAYOUT.md), ROS bags or a LeRobot dataset")

@@ -99,4 +99,8 @@ def check_reference(reference, schema: TaskSchema, where) -> dict:
             share = entry.get("share") if isinstance(entry, dict) else "missing"
             if share is not None and (isinstance(share, bool) or not isinstance(share, (int, float)) or not 0 <= share <= 1):
                 fault(f"{part} {name!r}: share should be a number from 0 to 1 or null, got {share!r}")
+    if "test_scenes" in reference:  # the same demonstrators in the build's test scenes (weaklfd.sim.reference)
+        if "test_scenes" in (reference["test_scenes"] or {}):
+            fault("'test_scenes' should not hold another 'test_scenes'")
+        check_reference(reference["test_scenes"], schema, f"{where} (test_scenes)")
     return reference

@@ -8,6 +8,7 @@ pure function of (task, seed).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -360,3 +361,47 @@ def _simulate(
         if on_progress is not None:
             on_progress(len(chunk))
     return columns
+
+
+def simulate_in_test_scenes(
+    task: str, seed: int, per_cell: int, variability: str = "realistic", noise: SimulatorNoise = SimulatorNoise(),
+    on_progress: Callable[[int], None] | None = None,
+) -> dict[str, list]:
+    """``per_cell`` demonstrations of every combination of all groups' labels in each held-out test scene of the
+    build ``(task, seed)``, from a random stream of their own: the columns of a split, without images.
+
+    The test split holds one demonstration per label and scene, so a combination is met in 0-2 of them; this
+    is the same demonstrators in the same scenes, as often as a reference needs. The arm's efforts depend on
+    where it presses, so a heuristic that reads them (dabbing's force, duration and speed) agrees with the
+    demonstrators' intent more or less often in these scenes than over the whole workspace.
+    """
+    check_variability(variability)
+    schema = task_schema(task)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # as simulate: tiny kinematics ops
+    try:
+        arm, camera = PR2Arm(), default_camera()
+        _, _, test_scenes = paper_plan(schema, seed, camera, arm)
+        cells = [(scene_id, scene, combo) for scene_id, scene in test_scenes.items()
+                 for combo in itertools.product(*(g.labels for g in schema.groups)) for _ in range(per_cell)]
+        rngs = [np.random.default_rng(s) for s in np.random.SeedSequence([seed, 0x5CE]).spawn(len(cells))]
+        demos = []
+        for (scene_id, scene, combo), rng in zip(cells, rngs):
+            truth = {g.name: label for g, label in zip(schema.groups, combo)}
+            factors, truth, path, roll, force, payload = _plan(schema, scene, combo[0], rng, variability, truth)
+            ik_seed = IK_SEEDS["dabbing" if task == "dabbing" else "pouring/" + truth["side"]]
+            demos.append(_Demo("test", scene_id, scene, combo[0], factors, truth, path, roll, force, payload, ik_seed))
+        columns: dict[str, list] = {}
+        for start in range(0, len(demos), IK_BATCH):
+            chunk = range(start, min(start + IK_BATCH, len(demos)))
+            for n, (positions, efforts) in zip(chunk, _solve([demos[n] for n in chunk], arm)):
+                rng = rngs[n]  # the demonstration's own stream, after planning
+                positions = positions + rng.normal(0.0, noise.position_std, size=positions.shape)
+                efforts = efforts + rng.normal(0.0, noise.effort_std, size=efforts.shape)
+                for key, value in _row(schema, n, demos[n], positions, efforts, camera, None).items():
+                    columns.setdefault(key, []).append(value)
+            if on_progress is not None:
+                on_progress(len(chunk))
+        return columns
+    finally:
+        torch.set_num_threads(threads)

@@ -60,7 +60,8 @@ class DemoDataset(Dataset):
     """``copies`` samples per demonstration: copy 0 clean, the others augmented on the fly.
 
     Sample ``i`` is copy ``i % copies`` of demonstration ``i // copies``; its augmentation draws from
-    a generator seeded by ``(seed, i)``, so the copies are the same in every epoch and worker.
+    a generator seeded by ``(seed, i)``, so the copies are the same in every epoch and worker, and each is made
+    once and kept (a pan-rotated scene takes milliseconds to warp; 900 samples keep about 55 MB).
 
     Args:
         images: uint8 (N, 3, H, W).
@@ -98,6 +99,7 @@ class DemoDataset(Dataset):
         self.lengths, self.demo_ids = lengths, demo_ids
         self.copies, self.transform, self.seed = copies, transform, seed
         self.scene_transform = scene_transform
+        self._made: dict[int, tuple] = {}  # augmented copies, kept: each is the same in every epoch (its own seed)
 
     def __len__(self) -> int:
         return len(self.demo_ids) * self.copies
@@ -107,12 +109,15 @@ class DemoDataset(Dataset):
         traj, length = self.trajectories[demo], int(self.lengths[demo])  # (T, 14)
         image, landmarks = self.images[demo], self.landmarks[demo]
         if copy > 0 and (self.transform is not None or self.scene_transform is not None):
-            state = np.random.SeedSequence([self.seed, index]).generate_state(1, np.uint64)[0]
-            generator = torch.Generator().manual_seed(int(state))
-            if self.transform is not None:
-                traj, length = self.transform(traj, length, generator)
-            if self.scene_transform is not None:
-                image, traj, landmarks = self.scene_transform(image, traj, landmarks, generator)
+            if index not in self._made:
+                state = np.random.SeedSequence([self.seed, index]).generate_state(1, np.uint64)[0]
+                generator = torch.Generator().manual_seed(int(state))
+                if self.transform is not None:
+                    traj, length = self.transform(traj, length, generator)
+                if self.scene_transform is not None:
+                    image, traj, landmarks = self.scene_transform(image, traj, landmarks, generator)
+                self._made[index] = (image, traj, length, landmarks)
+            image, traj, length, landmarks = self._made[index]
         return {
             IMAGE: image.float() / 255.0,  # (3, H, W) in [0, 1]
             TRAJECTORY: traj.float(),  # (T, 14)

@@ -1,3 +1,4 @@
+import copy
 import json
 from pathlib import Path
 
@@ -209,6 +210,23 @@ def test_copies_clean_first_augmented_and_fixed(dm, folder):
     assert torch.equal(next(iter(other.train_dataloader()))[DEMO_ID], next(iter(dm.train_dataloader()))[DEMO_ID])
     for i in range(len(dm.val_set)):
         assert torch.equal(dm.val_set[i][TRAJECTORY], dm.val_set.trajectories[i])
+
+
+def test_an_augmented_copy_is_made_once_and_kept(dm):
+    ds = copy.copy(dm.train_set)
+    ds._made, calls = {}, []
+    made = ds.transform
+    ds.transform = lambda traj, length, generator: calls.append(1) or made(traj, length, generator)
+    first = ds[1]
+    again = ds[1]
+    assert len(calls) == 1 and set(ds._made) == {1}  # the second access reads the kept copy
+    for key in (IMAGE, TRAJECTORY, LENGTH, LANDMARKS):
+        assert torch.equal(first[key], again[key]) or torch.equal(first[key].isnan(), again[key].isnan())
+    fresh = copy.copy(dm.train_set)
+    fresh._made = {}
+    assert torch.equal(fresh[1][TRAJECTORY], first[TRAJECTORY])  # what a fresh dataset makes of that sample
+    ds[0]
+    assert set(ds._made) == {1}  # the clean copy is not kept: it is the recorded one
 
 
 def test_prepare_data_builds_missing_local_folder(tmp_path, monkeypatch):

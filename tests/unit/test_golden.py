@@ -87,9 +87,15 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
         stage = "train" if step["mode"] == "train" else "val"
         with torch.no_grad():
             loss, logs, c = module._losses(batch, stage, step["batch"])
-        assert float(loss) == step["loss"], (stage, step["batch"])  # bitwise: the same operations in the same order
+        # bitwise: the same operations in the same order; but the press transport's statics, in closed form since
+        # (weaklfd.robot.fast_fk), and so the total: float round-off
         expected = {k: v for k, v in step["logs"].items() if not (k.endswith("/ce") and not weak)}  # no heads without labels
-        assert {k: float(v) for k, v in logs.items()} == expected
+        press = any("press_transport" in k for k in expected)
+        assert float(loss) == (pytest.approx(step["loss"], rel=1e-6) if press else step["loss"]), (stage, step["batch"])
+        got = {k: float(v) for k, v in logs.items()}
+        assert got.keys() == expected.keys()
+        for k, v in expected.items():
+            assert got[k] == (pytest.approx(v, rel=1e-5) if press and ("press_transport" in k or k.endswith("/loss")) else v), k
         if "disc_loss" in step:
             disc, _ = module.losses["latent_regularization"].discriminator_loss(c, module._noise("disc", step["batch"]))
             assert float(disc.detach()) == step["disc_loss"]

@@ -1,6 +1,6 @@
 """The default recipe's faster loss path computes what the reference path computed.
 
-The speed-ups (``weaklfd bench recipes``): the press-transport statics from one pass of pytorch-kinematics' FK
+The speed-ups (``weaklfd bench recipes``): the press-transport statics in closed form along the serial path
 (:meth:`~weaklfd.nn.physics.PhysicsEfforts.statics`), the demonstration's own dab and force looked up by row
 (:class:`~weaklfd.losses.transport.RowMemo`), the transported posterior reusing the step's trajectory code, and the
 image-code refresh keeping a DemoDataset's images. The reference path is the code before them, written out here.
@@ -46,20 +46,23 @@ def poses(*shape: int, seed: int = 0) -> torch.Tensor:
     return (torch.rand(*shape, 7, generator=torch.Generator().manual_seed(seed)) - 0.5) * 3
 
 
-def test_statics_are_the_arm_s_bit_for_bit():
+def test_statics_are_the_arm_s_to_float_rounding():
     physics = PhysicsEfforts()
     q = poses(300)
-    rest, jac_v = physics.statics(q)
-    assert torch.equal(rest, physics.arm.motor_torques(q, 0.0, None, physics.counterbalance))
-    assert torch.equal(jac_v, physics.arm.jacobian(q)[:, :3])
+    rest, jac_v = physics.statics(q)  # closed form along the serial path, not pytorch-kinematics' tree
+    torch.testing.assert_close(rest, physics.arm.motor_torques(q, 0.0, None, physics.counterbalance), rtol=0, atol=5e-5)
+    torch.testing.assert_close(jac_v, physics.arm.jacobian(q)[:, :3], rtol=0, atol=1e-6)
     bare = PhysicsEfforts(counterbalance=None)
-    assert torch.equal(bare.statics(q)[0], bare.arm.gravity_torques(q))
+    torch.testing.assert_close(bare.statics(q)[0], bare.arm.gravity_torques(q), rtol=0, atol=5e-5)
+    assert not torch.allclose(rest, bare.statics(q)[0])  # the counterbalance is there
+    with pytest.raises(ValueError, match="one body per joint"):
+        physics._serial.statics(q, physics.arm.bodies[:-1], 9.81)
 
 
-def test_contact_force_is_the_reference_s_bit_for_bit():
+def test_contact_force_is_the_reference_s_to_float_rounding():
     physics = PhysicsEfforts()
     q, tau = poses(3, 40), torch.randn(3, 40, 7, generator=torch.Generator().manual_seed(1)) * 10
-    assert torch.equal(physics.contact_force(q, tau), reference_contact_force(physics, q, tau))
+    torch.testing.assert_close(physics.contact_force(q, tau), reference_contact_force(physics, q, tau), rtol=1e-4, atol=1e-3)
 
 
 def test_row_memo_gives_each_row_as_its_batch_computes_it():
@@ -121,7 +124,9 @@ def test_default_recipe_terms_and_gradients_match_the_reference_path(monkeypatch
     reference_path(reference_module, monkeypatch)
     reference = losses_and_gradients(reference_module, batches)
     for (logs, grads), (ref_logs, ref_grads) in zip(fast, reference):
-        assert logs == ref_logs  # every term's value bit for bit
+        assert logs.keys() == ref_logs.keys()  # every term's value bit for bit, but the closed-form statics' round-off
+        for name, value in logs.items():
+            assert value == (pytest.approx(ref_logs[name], rel=1e-5) if "press_transport" in name or "total" in name else ref_logs[name]), name
         assert grads.keys() == ref_grads.keys()
         for name, g in grads.items():  # the reused code's gradient is summed in another order: round-off only
             scale = ref_grads[name].abs().max().clamp(min=1e-12)

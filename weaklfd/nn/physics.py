@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import torch
 
-from pytorch_kinematics.chain import _FKAnalyticalBackward
-
-from weaklfd.robot.kinematics import ARM_JOINTS, GRAVITY, TOOL_FRAME, Counterbalance, PR2Arm
+from weaklfd.robot.fast_fk import SerialArmKinematics
+from weaklfd.robot.kinematics import ARM_JOINTS, GRAVITY, Counterbalance, PR2Arm
 
 FORCE_SCALE_N = 20.0  # N per unit in which the press-transport error is measured: presses are ~6-44 N
 
@@ -26,40 +25,27 @@ class PhysicsEfforts:
 
     Example:
         >>> phys = PhysicsEfforts()
-        >>> f = phys.contact_force(torch.zeros(2, 5, 7), torch.zeros(2, 5, 7))
+        >>> f = phys.contact_force(torch.full((2, 5, 7), -0.5), torch.zeros(2, 5, 7))
         >>> tuple(f.shape)
         (2, 5, 3)
     """
 
     def __init__(self, force_scale: float = FORCE_SCALE_N, counterbalance: Counterbalance | None = Counterbalance()):
         self.arm = PR2Arm(dtype=torch.float32)  # torso lift does not change torques: base_link is a translation
+        self._serial = SerialArmKinematics(self.arm)
         self.force_scale = force_scale
         self.counterbalance = counterbalance
 
     def statics(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(N, 7) rad -> the pose's own efforts gravity(q) - counterbalance(q) (N, 7) N m and the linear Jacobian J_v
-        (N, 3, 7): bit for bit ``arm.motor_torques(q, 0.0, None, counterbalance)`` and ``arm.jacobian(q)[:, :3]``, from
-        one pass of pytorch-kinematics' forward kinematics where those two make one each (~0.6x the time)."""
-        arm, chain = self.arm, self.arm.chain
-        flat = torch.as_tensor(q, dtype=arm.dtype).reshape(-1, len(ARM_JOINTS))
-        transforms = chain.forward_kinematics_tensor(flat)  # (frames, N, 4, 4); flat has no gradient
-        jac_v = chain.jacobian_tensor(flat, all_transforms=transforms)[:, :3, :]  # as PR2Arm.jacobian
-        # as PR2Arm.gravity_torques: the same transforms, the same analytical backward, the same potential
-        payload = torch.as_tensor(0.0, dtype=arm.dtype).expand(flat.shape[:-1]).reshape(-1)
-        with torch.enable_grad():
-            qv = flat.detach().requires_grad_(True)
-            attached = _FKAnalyticalBackward.apply(qv, transforms, chain._dof_frame_indices, chain._dof_ancestor_mask,
-                                                   chain._dof_is_revolute, chain.axes)
-            frames = {chain.idx_to_frame[fi.item()]: attached[fi] for fi in chain.get_all_frame_indices()}
-            height = payload * frames[TOOL_FRAME][:, 2, 3]  # (N,) kg m
-            for body in arm.bodies:
-                m = frames[body.frame]  # (N, 4, 4)
-                com = torch.tensor(body.com, dtype=arm.dtype)
-                height = height + body.mass * (m[:, 2, :3] @ com + m[:, 2, 3])
-            (links,) = torch.autograd.grad(GRAVITY * height.sum(), qv)
-        rest = links  # as PR2Arm.motor_torques with no payload and no force
+        (N, 3, 7): ``arm.motor_torques(q, 0.0, None, counterbalance)`` and ``arm.jacobian(q)[:, :3]`` to float
+        rounding, in closed form along the arm's serial path (:meth:`~weaklfd.robot.fast_fk.SerialArmKinematics.statics`)
+        instead of through pytorch-kinematics' tree (about 6x faster; a test checks the two agree)."""
+        flat = torch.as_tensor(q, dtype=self.arm.dtype).reshape(-1, len(ARM_JOINTS))
+        links, jac_v = self._serial.statics(flat, self.arm.bodies, GRAVITY)
+        rest = links
         if self.counterbalance is not None:
-            mask = torch.zeros(len(ARM_JOINTS), dtype=arm.dtype)
+            mask = torch.zeros(len(ARM_JOINTS), dtype=self.arm.dtype)
             mask[list(self.counterbalance.joints)] = self.counterbalance.fraction
             rest = rest - links * mask
         return rest, jac_v

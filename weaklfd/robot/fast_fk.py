@@ -50,7 +50,7 @@ class SerialArmKinematics:
             raise ValueError(f"no path from {ROOT_LINK} to {TOOL_FRAME} in the chain")
         eye = torch.eye(4, dtype=self.dtype)
         pending = eye.clone()  # product of the fixed offsets since the last joint
-        self.a, self.b, self.c, self.t = [], [], [], []  # per joint: 3x3 A, B, C and (3,) translation
+        self.a, self.b, self.c, self.t, self._axis = [], [], [], [], []  # per joint: 3x3 A, B, C, (3,) translation, axis
         names = []
         for frame in path:
             offset = _matrix(frame.link.offset, self.dtype) @ _matrix(frame.joint.offset, self.dtype)
@@ -63,6 +63,7 @@ class SerialArmKinematics:
             axis = axis / axis.norm()
             k = torch.tensor([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]], dtype=self.dtype)
             rot = pending[:3, :3]
+            self._axis.append(rot @ axis)  # the axis in the frame before the joint's offset
             self.a.append(rot)
             self.b.append(rot @ k)
             self.c.append(rot @ k @ k)
@@ -147,3 +148,34 @@ class SerialArmKinematics:
         flat = q.reshape(-1, q.shape[-1])
         parts = [self._compose(flat[s : s + self.chunk])[1] for s in range(0, len(flat), self.chunk)]
         return torch.cat(parts).reshape(*batch, 3) if parts else flat.new_zeros(*batch, 3)
+
+    def statics(self, q: torch.Tensor, bodies, gravity: float) -> tuple[torch.Tensor, torch.Tensor]:
+        """(N, 7) -> gravity torques G(q) (N, 7) N m of ``bodies`` (``PR2Arm.bodies``: one lumped body per joint,
+        in that joint's child frame) and the tool's linear Jacobian J_v (N, 3, 7), from one pass along the path.
+
+        Each joint j turns about its axis z_j through its origin p_j: J_v[:, j] = z_j x (p_tool - p_j), and
+        G_j = g (z_j x sum_{k >= j} m_k (c_k - p_j))_z, c_k body k's centre of mass: the gradient of the
+        potential energy that ``PR2Arm.gravity_torques`` takes by autograd, in closed form.
+        """
+        if len(bodies) != len(self.t) or [b.n_joints for b in bodies] != list(range(1, len(self.t) + 1)):
+            raise ValueError("statics needs one body per joint, in joint order")
+        n = len(q)
+        s, c1 = torch.sin(q), 1.0 - torch.cos(q)
+        rot = torch.eye(3, dtype=self.dtype).expand(n, 3, 3).contiguous()
+        pos = self.torso_offset.expand(n, 3)
+        origins, axes, coms = [], [], []
+        for j in range(q.shape[1]):
+            pos = pos + (rot.reshape(3 * n, 3) @ self.t[j]).reshape(n, 3)
+            axes.append(rot @ self._axis[j])  # the joint's axis in base_link: the offsets before it turn it
+            abc = torch.einsum("ni,ij->nj", rot.reshape(3 * n, 3), self.abc[j]).reshape(n, 3, 3, 3)
+            rot = abc[:, :, 0] + s[:, j, None, None] * abc[:, :, 1] + c1[:, j, None, None] * abc[:, :, 2]
+            origins.append(pos)
+            coms.append(pos + rot @ torch.as_tensor(bodies[j].com, dtype=self.dtype))
+        tool = pos + (rot.reshape(3 * n, 3) @ self.tail[:3, 3]).reshape(n, 3)
+        p, z = torch.stack(origins, dim=-1), torch.stack(axes, dim=-1)  # (N, 3, 7)
+        mass = torch.tensor([b.mass for b in bodies], dtype=self.dtype)
+        below = (torch.stack(coms, dim=-1) * mass).flip(-1).cumsum(-1).flip(-1)  # (N, 3, 7): sum_{k >= j} m_k c_k
+        moment = below - mass.flip(0).cumsum(0).flip(0) * p  # sum_{k >= j} m_k (c_k - p_j)
+        jac_v = torch.linalg.cross(z, tool[..., None] - p, dim=1)
+        torques = gravity * torch.linalg.cross(z, moment, dim=1)[:, 2]
+        return torques, jac_v

@@ -1,5 +1,5 @@
 # lightning.pytorch==2.6.6
-seed_everything: 0
+seed_everything: 2
 trainer:
   accelerator: auto
   strategy: auto
@@ -10,7 +10,7 @@ trainer:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
       save_dir: runs
-      name: pour_vw_pt1000_s0
+      name: pour_manner_s2
       version: null
       prefix: ''
       flush_logs_every_n_steps: 100
@@ -120,6 +120,8 @@ model:
   - class_path: weaklfd.losses.PourTransport
     init_args:
       weight: 1000.0
+      swap_manner: each
+      manner_weight: 100.0
   lr: 0.001
   betas:
   - 0.9
@@ -129,7 +131,7 @@ model:
   discriminator_lr: 0.001
   noise_seed: 0
 data:
-  path: /work/main/weak-label-lfd
+  path: weak-label-lfd
   task: pouring
   batch_size: 8
   copies: 10
@@ -140,6 +142,6 @@ data:
   num_workers: 0
   pan_rotation: 0.0
   build_seed: 0
-run_name: pour_vw_pt1000_s0
+run_name: pour_manner_s2
 ckpt_path: null
 weights_only: null

@@ -216,6 +216,15 @@ def _share(summary: dict, part: str, section: str, name: str) -> float | None:
     return next((e["demonstrators"] for e in entries if e.get("demonstrators") is not None), None)
 
 
+def _partial_seeds(summary: dict) -> str:
+    """A sentence naming each variant's seeds where not every variant has every seed of the study ("" otherwise)."""
+    seeds = {v: sorted(s for s in p.get("seeds") or [] if s is not None) for v, p in summary["variants"].items()}
+    if all(s == summary["seeds"] for s in seeds.values()):
+        return ""
+    listed = "; ".join(f"{PAPER_NAME(v)} {', '.join(map(str, s)) or '?'}" for v, s in seeds.items())
+    return f" **Not every variant has every seed**; each is pooled over its own: {listed}."
+
+
 def _ratio_table(summary: dict, labels: list[str], combos: list[str], key: str = "") -> list[str]:
     """Per variant, each label's and composition's pooled accuracy and ratio to the demonstrators' share:
     the build's reference (``key`` ""), or the same demonstrators in the test scenes (``key`` "_scenes")."""
@@ -403,7 +412,8 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
         + ("" if summary.get("spread", 1.0) == 1.0 else f", latent draws at spread {summary['spread']:g} (1: the paper's sampling)")
         + ("" if summary.get("emphasis", 1.0) == 1.0 else f", labels drawn at emphasis {summary['emphasis']:g} along their axes (1: the paper's sampling)")
         + ". Accuracy: mean (std) over test scenes and seeds; MAE: landmark error of the "
-        "misclassified trajectories in normalised image coordinates (u / width, v / height).",
+        "misclassified trajectories in normalised image coordinates (u / width, v / height)."
+        + _partial_seeds(summary),
         "",
         "Regenerate:",
         "",

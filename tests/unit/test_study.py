@@ -165,3 +165,10 @@ def test_the_test_scenes_reference_adds_a_second_ratio_and_table():
     assert "| **min ratio, test scenes** | | | 1.00x |" in text  # left soft short slow: 0.5 / 0.5
     plain = tables_markdown("dabbing", _summary({"vae_weak": pool_runs([_run(0), _run(1)])}, REFERENCE), [])
     assert "Against the same demonstrators" not in plain and "(test scenes)" not in plain  # a build without it: as before
+
+
+def test_tables_name_each_variant_s_seeds_where_a_variant_lacks_some():
+    full = {"vae_weak": pool_runs([_run(0), _run(1)]), "aae_weak": pool_runs([_run(0)])}
+    text = tables_markdown("dabbing", _summary(full, REFERENCE), [])
+    assert "**Not every variant has every seed**; each is pooled over its own: VAE-weak 0, 1; AAE-weak 0." in text
+    assert "Not every variant" not in tables_markdown("dabbing", _summary({"vae_weak": full["vae_weak"]}, REFERENCE), [])

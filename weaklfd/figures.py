@@ -69,6 +69,13 @@ def _shares(entries: dict, names: list[str]) -> np.ndarray | None:
     return None if np.isnan(shares).all() else shares
 
 
+def _seeds(summary: dict) -> str:
+    """``seeds [0, 1, 2]``, or a pointer to the tables where not every variant has every seed."""
+    full = all(sorted(s for s in (p.get("seeds") or summary["seeds"]) if s is not None) == summary["seeds"]
+               for p in summary["variants"].values())
+    return f"seeds {summary['seeds']}" if full else f"seeds up to {summary['seeds']} (each variant's: tables.md)"
+
+
 def composition_chart(summary: dict, path: str | Path) -> Path:
     """Grouped bars: one group per composition, one bar per variant, std over scenes and seeds."""
     variants = list(summary["variants"])
@@ -94,7 +101,7 @@ def composition_chart(summary: dict, path: str | Path) -> Path:
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("accuracy (all composed labels match)")
     groups = " x ".join(summary["composition_groups"])
-    ax.set_title(f"{summary['task']} (simulated): compositions of {groups}, {summary['epochs']} epochs, seeds {summary['seeds']}"
+    ax.set_title(f"{summary['task']} (simulated): compositions of {groups}, {summary['epochs']} epochs, {_seeds(summary)}"
                  f"{draws_note(summary, sampler=True)}", fontsize=10)
     fig.legend(fontsize=7, ncol=len(variants), loc="outside lower center", frameon=False)
     return _save(fig, path)

@@ -172,3 +172,12 @@ def test_tables_name_each_variant_s_seeds_where_a_variant_lacks_some():
     text = tables_markdown("dabbing", _summary(full, REFERENCE), [])
     assert "**Not every variant has every seed**; each is pooled over its own: VAE-weak 0, 1; AAE-weak 0." in text
     assert "Not every variant" not in tables_markdown("dabbing", _summary({"vae_weak": full["vae_weak"]}, REFERENCE), [])
+
+
+def test_the_chart_title_points_to_the_tables_where_seeds_differ():
+    from weaklfd.figures import _seeds
+
+    full = {"vae_weak": pool_runs([_run(0), _run(1)])}
+    assert _seeds(_summary(full, REFERENCE)) == "seeds [0, 1]"
+    partial = {**full, "aae_weak": pool_runs([_run(0)])}
+    assert _seeds(_summary(partial, REFERENCE)) == "seeds up to [0, 1] (each variant's: tables.md)"

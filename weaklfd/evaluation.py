@@ -205,10 +205,15 @@ def with_reference(entries: dict, shares: dict, scene_shares: dict | None = None
         share = (shares.get(name) or {}).get("share")
         entry["demonstrators"] = share
         entry["ratio"] = ratio(entry.get("acc_mean"), share)
-        if scene_shares is not None:
-            share = (scene_shares.get(name) or {}).get("share")
-            entry["demonstrators_scenes"] = share
-            entry["ratio_scenes"] = ratio(entry.get("acc_mean"), share)
+    return entries if scene_shares is None else with_scene_reference(entries, scene_shares)
+
+
+def with_scene_reference(entries: dict, scene_shares: dict) -> dict:
+    """``entries`` with each one's ``demonstrators_scenes`` share (the same demonstrators in the test scenes,
+    {name: {share, rows}}) and ``ratio_scenes`` added, in place; a name the reference lacks gets None."""
+    for name, entry in entries.items():
+        share = (scene_shares.get(name) or {}).get("share")
+        entry["demonstrators_scenes"], entry["ratio_scenes"] = share, ratio(entry.get("acc_mean"), share)
     return entries
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from weaklfd.conditioning import PAPER_DRAWS, SAMPLERS, changed_draws
-from weaklfd.evaluation import ratio, read_metrics, write_atomic, write_json
+from weaklfd.evaluation import ratio, read_metrics, with_scene_reference, write_atomic, write_json
 from weaklfd.figures import study_figures
 from weaklfd.provenance import PAPER_NAMES, VARIANTS
 from weaklfd.schema import task_schema
@@ -139,9 +139,7 @@ def pool_runs(metrics: list[dict], reference: dict | None = None) -> dict:
                  "composition_spatial": [spatial]}
         for part, sections in parts.items():
             for entries in sections:
-                for name, entry in entries.items():
-                    share = ((in_scenes.get(part) or {}).get(name) or {}).get("share")
-                    entry["demonstrators_scenes"], entry["ratio_scenes"] = share, ratio(entry["acc_mean"], share)
+                with_scene_reference(entries, in_scenes.get(part) or {})
     return {
         "runs": len(metrics),
         "seeds": [m.get("train_seed") for m in metrics],

@@ -345,22 +345,30 @@ def _simulate(
     # the extra demonstrations are solved in batches of their own, so the paper-sized batches are unchanged
     base = len(demos) - extra * len(schema.labels)
     chunks = [range(start, min(start + IK_BATCH, hi)) for lo, hi in ((0, base), (base, len(demos))) for start in range(lo, hi, IK_BATCH)]
+    for n, positions, efforts in _recorded(demos, [item[-1] for item in items], chunks, arm, noise, on_progress):
+        demo, demo_id = demos[n], items[n][0]
+        # the first frame: the scene's look (same for every demo of a test scene) with this demo's arm
+        frames = arm.frame_poses(torch.from_numpy(positions[0]), ARM_FRAMES)
+        capsules = arm_capsules({k: v.numpy() for k, v in frames.items()}, holding=task == "pouring")
+        scene = dataclasses.replace(demo.scene, arm=capsules)
+        image = render(scene, camera, np.random.default_rng([seed, demo.scene_id])) if images else None
+        row = _row(schema, demo_id, demo, positions, efforts, camera, image)
+        for key, value in row.items():
+            columns[demo.split].setdefault(key, []).append(value)
+    return columns
+
+
+def _recorded(demos: list[_Demo], rngs: list, chunks: list[range], arm: PR2Arm, noise: SimulatorNoise, on_progress=None):
+    """(index, positions, efforts) of each demonstration, solved a chunk at a time, with the sensor noise drawn from
+    its own stream (after planning); ``on_progress`` after each chunk."""
     for chunk in chunks:
         for n, (positions, efforts) in zip(chunk, _solve([demos[n] for n in chunk], arm)):
-            demo, (demo_id, *_, rng) = demos[n], items[n]  # the demo's own stream, after planning
+            rng = rngs[n]
             positions = positions + rng.normal(0.0, noise.position_std, size=positions.shape)
             efforts = efforts + rng.normal(0.0, noise.effort_std, size=efforts.shape)
-            # the first frame: the scene's look (same for every demo of a test scene) with this demo's arm
-            frames = arm.frame_poses(torch.from_numpy(positions[0]), ARM_FRAMES)
-            capsules = arm_capsules({k: v.numpy() for k, v in frames.items()}, holding=task == "pouring")
-            scene = dataclasses.replace(demo.scene, arm=capsules)
-            image = render(scene, camera, np.random.default_rng([seed, demo.scene_id])) if images else None
-            row = _row(schema, demo_id, demo, positions, efforts, camera, image)
-            for key, value in row.items():
-                columns[demo.split].setdefault(key, []).append(value)
+            yield n, positions, efforts
         if on_progress is not None:
             on_progress(len(chunk))
-    return columns
 
 
 def simulate_in_test_scenes(
@@ -392,16 +400,10 @@ def simulate_in_test_scenes(
             ik_seed = IK_SEEDS["dabbing" if task == "dabbing" else "pouring/" + truth["side"]]
             demos.append(_Demo("test", scene_id, scene, combo[0], factors, truth, path, roll, force, payload, ik_seed))
         columns: dict[str, list] = {}
-        for start in range(0, len(demos), IK_BATCH):
-            chunk = range(start, min(start + IK_BATCH, len(demos)))
-            for n, (positions, efforts) in zip(chunk, _solve([demos[n] for n in chunk], arm)):
-                rng = rngs[n]  # the demonstration's own stream, after planning
-                positions = positions + rng.normal(0.0, noise.position_std, size=positions.shape)
-                efforts = efforts + rng.normal(0.0, noise.effort_std, size=efforts.shape)
-                for key, value in _row(schema, n, demos[n], positions, efforts, camera, None).items():
-                    columns.setdefault(key, []).append(value)
-            if on_progress is not None:
-                on_progress(len(chunk))
+        chunks = [range(start, min(start + IK_BATCH, len(demos))) for start in range(0, len(demos), IK_BATCH)]
+        for n, positions, efforts in _recorded(demos, rngs, chunks, arm, noise, on_progress):
+            for key, value in _row(schema, n, demos[n], positions, efforts, camera, None).items():
+                columns.setdefault(key, []).append(value)
         return columns
     finally:
         torch.set_num_threads(threads)

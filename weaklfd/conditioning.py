@@ -15,17 +15,20 @@ variety.
 Every sampler also takes ``emphasis``, how far each specified label is pushed along its group's
 axis away from the group's other labels: each specified axis is shifted by ``(emphasis - 1) *
 (mu_jl[a] - m_j[a])``, where ``m_j[a]`` is the mean of the group's label means on that axis (for two
-labels, the midpoint between them). 1 (the default, the paper) shifts nothing; 1.5 moves a label
+labels, the midpoint between them). 1 (the paper) shifts nothing; 1.5 moves a label
 half its distance from that midpoint further out, so a composition of labels whose demonstrations
 lie near a heuristic's boundary (a long press that is also fast) is drawn where each label is
 unambiguous; 0 draws every label at its group's midpoint. Like a guidance scale, it extrapolates
 beyond the demonstrations, so too large a value leaves them (docs/decisions.md has where it was measured).
+``emphasis`` is one number for every specified group or a mapping group -> emphasis (1 for a group it
+leaves out): a model pushes only the labels of its :data:`EMPHASIS_MODALITIES` groups, the *how* of a
+demonstration, by :data:`DEFAULT_EMPHASIS` unless told otherwise (:func:`group_emphasis`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -36,6 +39,18 @@ from weaklfd.errors import WeakLFDError
 
 # prior(n, generator) -> (n, Z) latent samples; the caller picks it to match the model's regulariser
 Prior = Callable[[int, torch.Generator | None], Tensor]
+# one emphasis for every specified group, or group index -> emphasis (1 for a group left out)
+Emphasis = float | Mapping[int, float]
+
+
+def emphasis_of(emphasis: Emphasis, group: int) -> float:
+    """The emphasis ``emphasis`` gives group ``group``.
+
+    Example:
+        >>> emphasis_of(1.5, 0), emphasis_of({2: 1.5}, 0), emphasis_of({2: 1.5}, 2)
+        (1.5, 1.0, 1.5)
+    """
+    return float(emphasis.get(group, 1.0)) if isinstance(emphasis, Mapping) else float(emphasis)
 
 
 @dataclass
@@ -109,14 +124,15 @@ class LabelGaussians:
                 out[j] = torch.stack(pairs).mean()
         return out
 
-    def emphasis_shift(self, spec: dict[int, int], emphasis: float) -> Tensor:
+    def emphasis_shift(self, spec: dict[int, int], emphasis: Emphasis) -> Tensor:
         """(Z,) the shift that ``emphasis`` adds to latents drawn for ``spec`` (module docstring):
-        ``(emphasis - 1) * (mu_jl[a] - m_j[a])`` on each specified group's axis a, 0 elsewhere."""
+        ``(e_j - 1) * (mu_jl[a] - m_j[a])`` on each specified group's axis a (e_j: the group's
+        emphasis, :func:`emphasis_of`), 0 elsewhere."""
         shift = torch.zeros(self.latent_dim, dtype=self.means.dtype, device=self.means.device)
         for j, l in spec.items():
             self._check_label(j, l)
             k, a = self.group_sizes[j], self.group_axes[j]
-            shift[a] = (emphasis - 1.0) * (self.means[j, l, a] - self.means[j, :k, a].mean())
+            shift[a] = (emphasis_of(emphasis, j) - 1.0) * (self.means[j, l, a] - self.means[j, :k, a].mean())
         return shift
 
     def _check_label(self, group: int, label: int) -> None:
@@ -211,7 +227,7 @@ def _randn(n: int, z: int, like: Tensor, generator: torch.Generator | None) -> T
 
 def sample_single(
     g: LabelGaussians, group: int, label: int, n: int, generator: torch.Generator | None = None, spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: Emphasis = 1.0,
 ) -> Tensor:
     """Algorithm 1: (n, Z) latents with every axis drawn from N(mu_jl, Sigma_jl).
 
@@ -243,7 +259,7 @@ def sample_composition(
     prior: Prior,
     generator: torch.Generator | None = None,
     spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: Emphasis = 1.0,
 ) -> Tensor:
     """Algorithm 2: (n, Z) latents with axis c_j from label y_j's Gaussian, every other axis from the prior.
 
@@ -300,7 +316,7 @@ def aggregate_gaussian(g: LabelGaussians) -> tuple[Tensor, Tensor]:
 
 
 def _specified_axes(
-    g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator, spread: float = 1.0, emphasis: float = 1.0
+    g: LabelGaussians, spec: dict[int, int], n: int, like: Tensor, generator, spread: float = 1.0, emphasis: Emphasis = 1.0
 ) -> tuple[list[int], Tensor]:
     """The specified groups' axes (index order) and (n, len) draws from their labels' marginals."""
     axes, values = [], []
@@ -315,7 +331,7 @@ def _specified_axes(
 
 def sample_conditional(
     g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: Emphasis = 1.0,
 ) -> Tensor:
     """(n, Z): each specified axis from its label's marginal (as Algorithm 2), every other axis from
     the aggregate posterior's Gaussian conditioned on those values.
@@ -342,7 +358,7 @@ def sample_conditional(
 
 def sample_product(
     g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: Emphasis = 1.0,
 ) -> Tensor:
     """(n, Z) from the product of the specified labels' full Gaussians, prod_j N(mu_jl, Sigma_jl).
 
@@ -365,7 +381,7 @@ def sample_product(
 
 def sample_marginal_product(
     g: LabelGaussians, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: Emphasis = 1.0,
 ) -> Tensor:
     """(n, Z) from the product of the specified labels' Gaussians, each first marginalised off the axes of the
     *other* specified groups: label y_j speaks for its own axis and for the axes no label was given for.
@@ -417,6 +433,22 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
 
 SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
 DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
+DEFAULT_EMPHASIS = 1.25  # measured (docs/decisions.md, the emphasis row); the paper's sampling is 1
+EMPHASIS_MODALITIES = ("effort",)  # the groups a model's emphasis pushes: the press's force, duration and speed
+
+
+def group_emphasis(groups, spec: dict[int, int], emphasis: float) -> dict[int, float]:
+    """``emphasis`` for each specified group of an :data:`EMPHASIS_MODALITIES` modality (``groups``: the task's
+    LabelGroups), none for the others (measured, docs/decisions.md): further out along the depth axis a dab lands
+    nearer the robot, where the same press reads soft, and pushing pouring's cup, side and amount lowered its
+    compositions.
+
+    Example:
+        >>> from weaklfd.schema import task_schema
+        >>> group_emphasis(task_schema("dabbing").groups, {0: 1, 2: 1}, 1.5)
+        {2: 1.5}
+    """
+    return {j: float(emphasis) for j in spec if groups[j].modality in EMPHASIS_MODALITIES}
 
 
 class SamplerError(WeakLFDError, ValueError):
@@ -440,8 +472,14 @@ def check_spread(spread, flag: str = "spread") -> float:
 
 
 def check_emphasis(emphasis, flag: str = "emphasis") -> float:
-    """``emphasis`` as a float if it is a finite number >= 0; SamplerError naming ``flag`` otherwise."""
-    return check_spread(emphasis, flag)
+    """``emphasis`` as a float if it is a finite number >= 0, :data:`DEFAULT_EMPHASIS` for None; SamplerError naming
+    ``flag`` otherwise.
+
+    Example:
+        >>> check_emphasis(None), check_emphasis("1")
+        (1.25, 1.0)
+    """
+    return DEFAULT_EMPHASIS if emphasis is None else check_spread(emphasis, flag)
 
 
 def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:

@@ -376,7 +376,7 @@ def evaluate_model(
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
     spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: float | None = None,
 ) -> dict:
     """The whole evaluation of one checkpoint, as the ``metrics.json`` dict (NaN where undefined).
 
@@ -390,8 +390,8 @@ def evaluate_model(
         on_start: called once with the total number of trajectories, before generation starts.
         spread: scale of every latent draw's deviation from its Gaussian's mean (1: the paper's
             sampling; smaller draws more typical demonstrations, :mod:`weaklfd.conditioning`).
-        emphasis: how far every specified label is pushed along its group's axis away from the
-            group's other labels (1: the paper's sampling, :mod:`weaklfd.conditioning`).
+        emphasis: how far every specified effort label is pushed along its group's axis away from the
+            group's other labels (1: the paper's sampling; None: :data:`~weaklfd.conditioning.DEFAULT_EMPHASIS`).
     """
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise EvaluationError(f"--num must be a positive integer, got {num}")

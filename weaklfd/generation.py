@@ -32,7 +32,7 @@ def generate_files(
     rate_hz: float = 10.0,
     sampler: str | None = None,
     spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: float | None = None,
 ) -> tuple[dict[str, Path], list[tuple[bool, str]] | None]:
     """Load a model, generate ``num`` trajectories for the scene and the specification, write them: the same
     path as the Python API (:meth:`weaklfd.pretrained.WeakLabelModel.generate`). Everything is checked before
@@ -48,7 +48,8 @@ def generate_files(
         rate_hz: control rate that maps steps to time from start (the paper gives none).
         sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
         spread: scale of the latent draws around their Gaussians' means (1: the paper; 0: the means).
-        emphasis: how far each specified label is pushed along its axis (1: the paper; :mod:`weaklfd.conditioning`).
+        emphasis: how far each specified effort label is pushed along its axis (1: the paper; None: the default,
+            :data:`weaklfd.conditioning.DEFAULT_EMPHASIS`).
 
     Returns:
         the written files by kind (``npz``, ``json``, ``png``), and per trajectory whether the heuristics judge
@@ -57,7 +58,7 @@ def generate_files(
     """
     resolve_sampler(sampler, "--sampler")  # the flags' names in the one error line
     check_spread(spread, "--spread")
-    check_emphasis(emphasis, "--emphasis")
+    emphasis = check_emphasis(emphasis, "--emphasis")
     if not 1 <= num <= MAX_GENERATE:
         raise WeakLFDError(f"--num must be between 1 and {MAX_GENERATE}, got {num}")
     rate_hz = check_rate_hz(rate_hz)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from weaklfd.conditioning import Emphasis, emphasis_of
 from weaklfd.errors import WeakLFDError
 
 BANDWIDTH = 0.1  # h, in units of each axis' std over the demonstrations (measured: 0.3 was worse)
@@ -81,13 +82,13 @@ class LabelMixtures:
             raise ValueError(f"no demonstration is labelled {label} in group {group}")
         return rows
 
-    def emphasis_shift(self, spec: dict[int, int], emphasis: float) -> Tensor:
+    def emphasis_shift(self, spec: dict[int, int], emphasis: Emphasis) -> Tensor:
         """(Z,) as :meth:`weaklfd.conditioning.LabelGaussians.emphasis_shift`, with the labels' mean codes."""
         shift = torch.zeros(self.codes.shape[1], dtype=self.codes.dtype)
         for j, l in spec.items():
             a = self.group_axes[j]
             means = torch.stack([self.codes[self.members(j, k), a].mean() for k in range(self.group_sizes[j])])
-            shift[a] = (emphasis - 1.0) * (means[l] - means.mean())
+            shift[a] = (emphasis_of(emphasis, j) - 1.0) * (means[l] - means.mean())
         return shift
 
     def tuples(self, spec: dict[int, int], generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
@@ -121,7 +122,7 @@ class LabelMixtures:
         return float(1.0 / weights.pow(2).sum())
 
     def sample(
-        self, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0, emphasis: float = 1.0,
+        self, spec: dict[int, int], n: int, generator: torch.Generator | None = None, spread: float = 1.0, emphasis: Emphasis = 1.0,
     ) -> Tensor:
         """(n, Z) latents for one label or a composition (module docstring). ``spread`` scales the
         kernels' width (0: the tuples' centres); ``emphasis`` shifts the specified axes as the

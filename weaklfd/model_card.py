@@ -35,7 +35,7 @@ import yaml
 from huggingface_hub import EvalResult, ModelCard, ModelCardData
 
 from weaklfd.atomic import atomic_path
-from weaklfd.conditioning import PAPER_DRAWS
+from weaklfd.conditioning import DEFAULT_EMPHASIS, PAPER_DRAWS
 from weaklfd.errors import WeakLFDError
 from weaklfd.losses import TERMS
 from weaklfd.model.upgrade import is_flat, upgrade_hparams
@@ -487,7 +487,8 @@ def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> lis
     draws = [f"{name} {metrics[name]:g}" for name, paper in PAPER_DRAWS.items() if _number(metrics.get(name)) not in (None, paper)]
     if draws:
         items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
-                     "(1: the paper's); `weaklfd generate` draws at 1 unless given `--spread` / `--emphasis`.")
+                     f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the effort labels "
+                     "only) unless given `--spread` / `--emphasis`.")
     failed = [f"{label} ({_mean_std(e)})" for label, e in _section(metrics, "single").items()
               if isinstance(e, dict) and _number(e.get("acc_mean")) is not None and e["acc_mean"] < WEAK_ACCURACY]
     if failed:

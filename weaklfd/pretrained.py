@@ -215,7 +215,7 @@ class WeakLabelModel(
 
     def generate(
         self, image, spec: str | dict[str, str], num: int = 5, seed: int = 0, rate_hz: float = 10.0, sampler: str | None = None,
-        spread: float = 1.0, emphasis: float = 1.0,
+        spread: float = 1.0, emphasis: float | None = None,
     ) -> GeneratedTrajectories:
         """Trajectories for a scene and a specification (the paper's Algorithms 1 and 2).
 
@@ -229,8 +229,9 @@ class WeakLabelModel(
             sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
             spread: scale of the latent draws around their Gaussians' means: 1 the paper's
                 sampling, smaller the label's more typical trajectories, 0 its typical one only.
-            emphasis: how far each specified label is pushed along its concept axis away from its
-                group's other labels: 1 the paper's sampling, 1.5 half as far again.
+            emphasis: how far each specified effort label (force, duration, speed) is pushed along its
+                concept axis away from its group's other labels: 1 the paper's sampling, 1.5 half as far again;
+                None: :data:`weaklfd.conditioning.DEFAULT_EMPHASIS`. No other group is pushed.
         """
         sampler = resolve_sampler(sampler)
         spread = check_spread(spread)

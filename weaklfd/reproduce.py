@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import changed_draws, check_emphasis, check_spread
+from weaklfd.conditioning import PAPER_DRAWS, changed_draws, check_emphasis, check_spread
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
 from weaklfd.provenance import VARIANTS, sha256_file
@@ -138,8 +138,9 @@ def fit_command(run: Run, epochs: int, data: str | Path, resume: bool) -> list[s
 
 def evaluate_command(run: Run, data: str | Path, num: int, eval_seed: int, draws: dict | None = None) -> list[str]:
     """``weaklfd evaluate`` of the run's last.ckpt into its eval folder; ``draws``: ``spread`` and
-    ``emphasis`` (a flag each where it differs from the paper's, :data:`~weaklfd.conditioning.PAPER_DRAWS`)."""
-    flags = [arg for name, value in changed_draws(draws or {}).items() for arg in (f"--{name}", repr(value))]
+    ``emphasis``, each given as a flag (the paper's where absent, :data:`~weaklfd.conditioning.PAPER_DRAWS`)."""
+    draws = {**PAPER_DRAWS, **(draws or {})}
+    flags = [arg for name in PAPER_DRAWS for arg in (f"--{name}", repr(draws[name]))]
     return [
         sys.executable, "-m", "weaklfd.cli", "evaluate", "--ckpt", str(run.last_ckpt), "--data", str(data),
         "--out", str(run.eval_dir), "--num", str(num), "--seed", str(eval_seed), "--recipe", str(run.recipe), "--quiet",
@@ -334,7 +335,7 @@ def reproduce(
     figures: bool = True,
     report: Callable[[str], None] = print,
     spread: float = 1.0,
-    emphasis: float = 1.0,
+    emphasis: float | None = None,
 ) -> dict:
     """Train, evaluate and summarise the study; returns the pooled metrics (also in ``out/metrics.json``).
 
@@ -355,7 +356,8 @@ def reproduce(
         figures: draw the figures.
         report: where progress lines go.
         spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
-        emphasis: how far the evaluation pushes each specified label along its axis (1: the paper).
+        emphasis: how far the evaluation pushes each specified effort label along its axis (1: the paper;
+            None: :data:`~weaklfd.conditioning.DEFAULT_EMPHASIS`).
     """
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")

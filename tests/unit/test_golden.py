@@ -119,7 +119,7 @@ def test_the_committed_exports_generate_the_frozen_trajectories(task):
         s = list(json.loads(spec).items())
         spec = {int(g): l for g, l in s}
         seed = 7 + [json.dumps(x) for x in SPECS[task]].index(json.dumps(dict(s)))
-        gen = model.net.generate(image, spec, n=3, seed=seed, sampler=sampler)
+        gen = model.net.generate(image, spec, n=3, seed=seed, sampler=sampler, emphasis=1.0)  # frozen at the paper's draws
         torch.testing.assert_close(torch.cat([gen["positions"], gen["efforts"]], -1), expected, rtol=0, atol=0)
 
 

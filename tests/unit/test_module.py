@@ -185,9 +185,9 @@ def test_single_label_uses_the_full_gaussian_and_composition_only_the_axes(smoke
     net = load_model(smoke_ckpt).net
     image = torch.rand(3, 128, 128)
     g = net.label_gaussians
-    single = net.generate(image, {2: 0}, n=4000, seed=0)["c"]
+    single = net.generate(image, {2: 0}, n=4000, seed=0, emphasis=1.0)["c"]  # emphasis 1: the paper's sampling
     assert torch.allclose(single.mean(0), g.means[2, 0], atol=0.1)  # Algorithm 1: all 8 dimensions
-    both = net.generate(image, {2: 0, 3: 1}, n=4000, seed=0, sampler="paper")["c"]
+    both = net.generate(image, {2: 0, 3: 1}, n=4000, seed=0, sampler="paper", emphasis=1.0)["c"]
     assert torch.allclose(both[:, 2].mean(), g.means[2, 0, 2], atol=0.1)
     assert torch.allclose(both[:, 3].mean(), g.means[3, 1, 3], atol=0.1)
     assert torch.allclose(both[:, 5:].mean(0), torch.zeros(3), atol=0.1)  # Algorithm 2: the prior elsewhere
@@ -205,6 +205,24 @@ def test_generate_offers_every_sampler_and_passes_the_emphasis(smoke_ckpt):
     for sampler in ("paper", "conditional", "product"):
         base, pushed = (net.generate(image, spec, n=3, seed=0, sampler=sampler, emphasis=e)["c"] for e in (1.0, 2.0))
         assert torch.allclose((pushed - base)[:, axes], shift.to(base.dtype)[axes].expand(3, -1), atol=1e-5)
+
+
+def test_the_default_emphasis_pushes_the_effort_labels_and_never_the_where_labels(smoke_ckpt):
+    from weaklfd.conditioning import DEFAULT_EMPHASIS
+
+    net = load_model(smoke_ckpt).net
+    image, spec = torch.rand(3, 128, 128), {0: 1, 1: 0, 2: 1, 4: 1}  # right, front, hard, fast
+    g = net.label_gaussians
+    effort = g.emphasis_shift({2: 1, 4: 1}, DEFAULT_EMPHASIS)
+    for sampler in ("paper", "conditional", "product", "marginal"):
+        paper = net.generate(image, spec, n=3, seed=0, sampler=sampler, emphasis=1.0)["c"]
+        default = net.generate(image, spec, n=3, seed=0, sampler=sampler)["c"]
+        assert torch.allclose(default[:, [0, 1]], paper[:, [0, 1]], atol=1e-5), sampler  # where: as the paper draws
+        assert torch.allclose((default - paper)[:, [2, 4]], effort.to(paper.dtype)[[2, 4]].expand(3, -1), atol=1e-5), sampler
+    single = net.generate(image, {0: 1}, n=3, seed=0)["c"]
+    assert torch.equal(single, net.generate(image, {0: 1}, n=3, seed=0, emphasis=3.0)["c"])  # a where label alone
+    hard = net.generate(image, {2: 1}, n=3, seed=0)["c"] - net.generate(image, {2: 1}, n=3, seed=0, emphasis=1.0)["c"]
+    assert torch.allclose(hard[:, 2], effort[2].to(hard.dtype).expand(3), atol=1e-5) and float(effort[2]) != 0.0
 
 
 def test_image_code_norm_evaluates_with_the_codes_statistics_over_the_training_samples(datamodule):

@@ -161,6 +161,17 @@ def test_emphasis_shifts_only_the_specified_axes_away_from_the_group_midpoint():
     assert torch.allclose((moved - base)[:, r], (shift[s] @ gain.T).expand(50, -1))
 
 
+def test_an_emphasis_per_group_pushes_only_the_groups_it_names():
+    g = _gaussians()
+    spec = {0: 1, 1: 0}
+    both = g.emphasis_shift(spec, 1.5)
+    only_one = g.emphasis_shift(spec, {1: 1.5})
+    a0, a1 = g.group_axes[0], g.group_axes[1]
+    assert float(only_one[a0]) == 0.0 and torch.allclose(only_one[a1], both[a1]) and float(both[a0]) != 0.0
+    gen = lambda: torch.Generator().manual_seed(4)  # noqa: E731
+    assert torch.equal(sample_marginal_product(g, spec, 5, gen(), emphasis={}), sample_marginal_product(g, spec, 5, gen()))
+
+
 def test_emphasis_one_is_the_paper_and_zero_is_the_midpoint():
     g = _gaussians()
     assert torch.equal(sample_product(g, {0: 1, 1: 0}, 7, torch.Generator().manual_seed(2), emphasis=1.0),

@@ -16,8 +16,8 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, sample_composition, sample_conditional, sample_marginal_product,
-    sample_product, sample_single,
+    DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
 from weaklfd.model.config import ModelConfig
@@ -172,7 +172,7 @@ class WeakLabelNet(nn.Module):
     @torch.no_grad()
     def generate(
         self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
-        spread: float = 1.0, emphasis: float = 1.0,
+        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a specification (Algorithms 1 and 2 of the paper).
 
@@ -189,8 +189,9 @@ class WeakLabelNet(nn.Module):
                 Gaussian marginalised off the other specified groups' axes), ``mixture`` (each label as a mixture over
                 its training demonstrations' codes, :mod:`weaklfd.label_mixtures`; one label too).
             spread: scale of the draws' deviation from their Gaussian's mean (1: the paper; 0: the means).
-            emphasis: how far each specified label is pushed along its axis away from its group's other
-                labels (1: not at all, the paper).
+            emphasis: how far each specified label of a *how* group (the effort modality,
+                :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`) is pushed along its axis away from its group's
+                other labels (1: not at all, the paper's sampling); no other group is pushed.
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
@@ -202,6 +203,7 @@ class WeakLabelNet(nn.Module):
         was_training = self.training
         self.eval()
         generator = torch.Generator().manual_seed(seed)
+        emphasis = group_emphasis(self.schema.groups, spec, emphasis)
         if sampler == "mixture" and spec:
             c = self.label_mixtures.sample(spec, n, generator, spread, emphasis)
         elif len(spec) == 1:

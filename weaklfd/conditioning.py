@@ -451,6 +451,18 @@ def group_emphasis(groups, spec: dict[int, int], emphasis: float) -> dict[int, f
     return {j: float(emphasis) for j in spec if groups[j].modality in EMPHASIS_MODALITIES}
 
 
+def drawn_emphasis(groups, emphasis: float) -> float:
+    """The emphasis a task's draws are made at: ``emphasis``, or 1 where no group is of an
+    :data:`EMPHASIS_MODALITIES` modality (pouring), whose draws are then the paper's whatever was asked.
+
+    Example:
+        >>> from weaklfd.schema import task_schema
+        >>> drawn_emphasis(task_schema("dabbing").groups, 1.25), drawn_emphasis(task_schema("pouring").groups, 1.25)
+        (1.25, 1.0)
+    """
+    return float(emphasis) if any(g.modality in EMPHASIS_MODALITIES for g in groups) else 1.0
+
+
 class SamplerError(WeakLFDError, ValueError):
     """A composition sampler that is not one of :data:`SAMPLERS`, or a spread or emphasis that is not a number >= 0."""
 

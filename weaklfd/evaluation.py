@@ -32,7 +32,7 @@ import torch
 from datamodules.datamodule import load_local
 from weaklfd.atomic import atomic_path
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread
+from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread, drawn_emphasis
 from weaklfd.errors import EvaluationError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics.agreement import composition_name, compositions
@@ -399,11 +399,12 @@ def evaluate_model(
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
     spread = check_spread(spread, "--spread")  # a SamplerError: one line from the CLI, like EvaluationError
     emphasis = check_emphasis(emphasis, "--emphasis")
-    draws = {"spread": spread, "emphasis": emphasis}
     module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
+    emphasis = drawn_emphasis(schema.groups, emphasis)  # recorded as drawn: 1 for pouring, which has no effort group
+    draws = {"spread": spread, "emphasis": emphasis}
     labeler = make_labeler(module)
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)
     train = load_demos(data, schema, "train", module.channel_min, module.channel_max)

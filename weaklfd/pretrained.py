@@ -48,7 +48,7 @@ from datamodules.datamodule import load_local
 from datamodules.staging import check_replaceable, staged_folder
 from datamodules.validate import validate_dataset_dir
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import check_emphasis, check_spread, resolve_sampler
+from weaklfd.conditioning import check_emphasis, check_spread, drawn_emphasis, resolve_sampler
 from weaklfd.errors import ConfigError, WeakLFDError
 from weaklfd.hub import _one_line, _transport_errors
 from weaklfd.images import to_image_tensor
@@ -243,6 +243,7 @@ class WeakLabelModel(
         indices = spec_to_indices(words, self.schema)
         tensor, rgb = to_image_tensor(image)
         out = self.net.generate(tensor, indices, int(num), int(seed), sampler=sampler, spread=spread, emphasis=emphasis)
+        emphasis = drawn_emphasis(self.schema.groups, emphasis)  # recorded as drawn
         return GeneratedTrajectories(
             task=self.task,
             spec=spec if isinstance(spec, str) else ", ".join(words.values()),

@@ -35,10 +35,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import PAPER_DRAWS, changed_draws, check_emphasis, check_spread
+from weaklfd.conditioning import PAPER_DRAWS, changed_draws, check_emphasis, check_spread, drawn_emphasis
 from weaklfd.errors import WeakLFDError
 from weaklfd.evaluation import METRICS_FILE, read_metrics
 from weaklfd.provenance import VARIANTS, sha256_file
+from weaklfd.schema import task_schema
 from weaklfd.study import write_study
 from weaklfd.threads import thread_env
 
@@ -363,7 +364,8 @@ def reproduce(
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
-    draws = {"spread": check_spread(spread, "--spread"), "emphasis": check_emphasis(emphasis, "--emphasis")}
+    emphasis = drawn_emphasis(task_schema(task).groups, check_emphasis(emphasis, "--emphasis"))  # 1 for pouring
+    draws = {"spread": check_spread(spread, "--spread"), "emphasis": emphasis}
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")
     out = Path(out)

@@ -111,7 +111,7 @@ def test_more_epochs_resume_the_run(study, dataset_dir, recipes, capsys, tmp_pat
 
 
 @pytest.mark.slow  # a second evaluation of the study: ~30 s at one thread
-@pytest.mark.parametrize("name, value", [("spread", 0.5), ("emphasis", 1.5)])
+@pytest.mark.parametrize("name, value", [("spread", 0.5), ("emphasis", 1.5), ("emphasis", 1.0)])  # 1: the paper's, not the default
 def test_other_draws_evaluate_again_and_are_recorded(name, value, study, dataset_dir, recipes, capsys, tmp_path):
     out, _ = study
     copy = tmp_path / "s"

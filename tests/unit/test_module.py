@@ -185,7 +185,7 @@ def test_single_label_uses_the_full_gaussian_and_composition_only_the_axes(smoke
     net = load_model(smoke_ckpt).net
     image = torch.rand(3, 128, 128)
     g = net.label_gaussians
-    single = net.generate(image, {2: 0}, n=4000, seed=0, emphasis=1.0)["c"]  # emphasis 1: the paper's sampling
+    single = net.generate(image, {2: 0}, n=4000, seed=0, sampler="paper", emphasis=1.0)["c"]  # the paper's sampling
     assert torch.allclose(single.mean(0), g.means[2, 0], atol=0.1)  # Algorithm 1: all 8 dimensions
     both = net.generate(image, {2: 0, 3: 1}, n=4000, seed=0, sampler="paper", emphasis=1.0)["c"]
     assert torch.allclose(both[:, 2].mean(), g.means[2, 0, 2], atol=0.1)
@@ -223,6 +223,21 @@ def test_the_default_emphasis_pushes_the_effort_labels_and_never_the_where_label
     assert torch.equal(single, net.generate(image, {0: 1}, n=3, seed=0, emphasis=3.0)["c"])  # a where label alone
     hard = net.generate(image, {2: 1}, n=3, seed=0)["c"] - net.generate(image, {2: 1}, n=3, seed=0, emphasis=1.0)["c"]
     assert torch.allclose(hard[:, 2], effort[2].to(hard.dtype).expand(3), atol=1e-5) and float(effort[2]) != 0.0
+
+
+def test_a_single_effort_label_completes_the_other_effort_groups_with_one_of_their_labels(smoke_ckpt):
+    net = load_model(smoke_ckpt).net
+    g, image = net.label_gaussians, torch.rand(3, 128, 128)
+    c = net.generate(image, {3: 1}, n=400, seed=0, emphasis=1.0)["c"]  # long; force and speed left out
+    for j in (2, 4):  # each draw's force and speed axis lies near one of its labels' means, not spread around one Gaussian
+        a = g.group_axes[j]
+        to_label = torch.stack([(c[:, a] - g.means[j, k, a]).abs() / g.covariances[j, k, a, a].sqrt() for k in range(2)])
+        assert float((to_label.min(0).values < 4).float().mean()) == 1.0
+    paper = net.generate(image, {3: 1}, n=400, seed=0, sampler="paper", emphasis=1.0)["c"]  # Algorithm 1: no completion
+    assert torch.equal(paper, net.generate(image, {3: 1}, n=400, seed=0, emphasis=1.0, complete=False)["c"])
+    assert torch.equal(c, net.generate(image, {3: 1}, n=400, seed=0, emphasis=1.0)["c"])  # reproducible
+    full = {0: 1, 2: 1, 3: 1, 4: 0}  # every effort group given: nothing to complete
+    assert torch.equal(net.generate(image, full, n=5, seed=3)["c"], net.generate(image, full, n=5, seed=3, complete=False)["c"])
 
 
 def test_image_code_norm_evaluates_with_the_codes_statistics_over_the_training_samples(datamodule):

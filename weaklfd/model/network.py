@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    DEFAULT_EMPHASIS, DEFAULT_SAMPLER, EMPHASIS_MODALITIES, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
     sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
@@ -169,10 +169,39 @@ class WeakLabelNet(nn.Module):
         return super().load_state_dict(self.prepare_state(state_dict), strict=strict, assign=assign)
 
     # ----------------------------------------------------------------------------- generation
+    def _latents(self, spec, n, generator, sampler, spread, emphasis) -> torch.Tensor:
+        """(n, Z) latents for ``spec`` by ``sampler`` (:meth:`generate`)."""
+        if sampler == "mixture" and spec:
+            return self.label_mixtures.sample(spec, n, generator, spread, emphasis)
+        if len(spec) == 1:
+            (group, label), = spec.items()
+            return sample_single(self.label_gaussians, group, label, n, generator, spread, emphasis)
+        if sampler == "paper" or not spec:
+            return sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread, emphasis)
+        if sampler == "conditional":
+            return sample_conditional(self.label_gaussians, spec, n, generator, spread, emphasis)
+        if sampler == "marginal":
+            return sample_marginal_product(self.label_gaussians, spec, n, generator, spread, emphasis)
+        return sample_product(self.label_gaussians, spec, n, generator, spread, emphasis)
+
+    def _completed(self, spec, n, generator, draw) -> torch.Tensor:
+        """(n, Z): each draw gives every unspecified effort group one of its labels (as often as the training
+        demonstrations carry it), then ``draw(completed_spec, m)`` draws the rows of each completion."""
+        g = self.label_gaussians
+        free = [j for j, group in enumerate(self.schema.groups) if j not in spec and group.modality in EMPHASIS_MODALITIES]
+        if not free:
+            return draw(spec, n)
+        picks = torch.stack([torch.multinomial(g.counts[j, :g.group_sizes[j]].float(), n, True, generator=generator) for j in free], 1)
+        c = g.means.new_empty(n, g.latent_dim)
+        for combo in torch.unique(picks, dim=0):
+            rows = (picks == combo).all(1)
+            c[rows] = draw({**spec, **dict(zip(free, combo.tolist()))}, int(rows.sum()))
+        return c
+
     @torch.no_grad()
     def generate(
         self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
-        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS,
+        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS, complete: bool = True,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a specification (Algorithms 1 and 2 of the paper).
 
@@ -192,6 +221,12 @@ class WeakLabelNet(nn.Module):
             emphasis: how far each specified label of a *how* group (the effort modality,
                 :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`) is pushed along its axis away from its group's
                 other labels (1: not at all, the paper's sampling); no other group is pushed.
+            complete: with the ``conditional``, ``product`` and ``marginal`` samplers, give every effort group
+                the specification leaves out one of its labels in each draw (as often as the training
+                demonstrations carry it) and draw the completed specification. A label's Gaussian spans the other
+                effort groups' labels, so without it a "long" draw can press between soft and hard, which no
+                demonstration does (measured: there "long" was judged long 0.80-0.82 of the time, 1.00 elsewhere).
+                ``paper`` (Algorithms 1 and 2) and ``mixture`` never complete.
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
@@ -204,19 +239,8 @@ class WeakLabelNet(nn.Module):
         self.eval()
         generator = torch.Generator().manual_seed(seed)
         emphasis = group_emphasis(self.schema.groups, spec, emphasis)
-        if sampler == "mixture" and spec:
-            c = self.label_mixtures.sample(spec, n, generator, spread, emphasis)
-        elif len(spec) == 1:
-            (group, label), = spec.items()
-            c = sample_single(self.label_gaussians, group, label, n, generator, spread, emphasis)
-        elif sampler == "paper" or not spec:
-            c = sample_composition(self.label_gaussians, spec, n, self.regularizer.prior, generator, spread, emphasis)
-        elif sampler == "conditional":
-            c = sample_conditional(self.label_gaussians, spec, n, generator, spread, emphasis)
-        elif sampler == "marginal":
-            c = sample_marginal_product(self.label_gaussians, spec, n, generator, spread, emphasis)
-        else:
-            c = sample_product(self.label_gaussians, spec, n, generator, spread, emphasis)
+        draw = lambda full, m: self._latents(full, m, generator, sampler, spread, emphasis)  # noqa: E731
+        c = self._completed(spec, n, generator, draw) if complete and spec and sampler not in ("paper", "mixture") else draw(spec, n)
         c = c.to(self.channel_min.device, self.channel_min.dtype)
         i = self.image_encoder(image[None].to(c.device, c.dtype)).expand(n, -1)
         normalized = self.decode(c, i)

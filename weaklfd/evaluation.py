@@ -449,7 +449,7 @@ def evaluate_model(
         "single_by_sampler": single_by_sampler,
         "composition": by_sampler[DEFAULT_SAMPLER],
         "sampler": DEFAULT_SAMPLER,
-        "completes_effort_groups": True,  # unspecified effort groups drawn as one of their labels (WeakLabelNet.generate)
+        "completes_how_groups": True,  # unspecified effort / manner groups drawn as one of their labels (generate's complete)
         "composition_by_sampler": by_sampler,
         "composition_groups": list(COMPOSED_GROUPS[schema.task]),
         "composition_spatial": spatial,

@@ -489,8 +489,9 @@ def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> lis
         items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
                      f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the effort labels "
                      "only) unless given `--spread` / `--emphasis`.")
-    if metrics.get("completes_effort_groups"):
-        items.append("**Unspecified effort labels.** With the default `marginal` sampler each draw gives every effort group "
+    if metrics.get("completes_how_groups"):
+        items.append("**Unspecified how labels.** With the default `marginal` sampler each draw gives every how group "
+                     "(force, duration, speed; pouring's side and amount) "
                      "a specification leaves out one of its labels (as often as the training demonstrations carry it); "
                      "`--sampler paper` draws the paper's Algorithms 1 and 2 as they are.")
     failed = [f"{label} ({_mean_std(e)})" for label, e in _section(metrics, "single").items()

@@ -57,7 +57,7 @@ def test_metrics_json_has_its_documented_shape(metrics, dataset_dir):
     assert set(d["axis_purity"]) == {"lateral", "depth", "force", "duration", "speed"}
     assert m["reconstruction_mse"] > 0
     assert m["spread"] == 1.0 and all(r["variety"] > 0 for r in m["single"].values())
-    assert m["emphasis"] == DEFAULT_EMPHASIS != 1.0 and m["completes_effort_groups"]  # the default draws
+    assert m["emphasis"] == DEFAULT_EMPHASIS != 1.0 and m["completes_how_groups"]  # the default draws
 
 
 def test_every_label_and_composition_stands_beside_the_demonstrators(metrics, dataset_dir):

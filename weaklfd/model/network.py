@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    DEFAULT_EMPHASIS, DEFAULT_SAMPLER, EMPHASIS_MODALITIES, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    COMPLETED_MODALITIES, DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
     sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
@@ -185,10 +185,11 @@ class WeakLabelNet(nn.Module):
         return sample_product(self.label_gaussians, spec, n, generator, spread, emphasis)
 
     def _completed(self, spec, n, generator, draw) -> torch.Tensor:
-        """(n, Z): each draw gives every unspecified effort group one of its labels (as often as the training
-        demonstrations carry it), then ``draw(completed_spec, m)`` draws the rows of each completion."""
+        """(n, Z): each draw gives every unspecified group of a :data:`~weaklfd.conditioning.COMPLETED_MODALITIES`
+        modality one of its labels (as often as the training demonstrations carry it), then ``draw(completed_spec, m)``
+        draws the rows of each completion."""
         g = self.label_gaussians
-        free = [j for j, group in enumerate(self.schema.groups) if j not in spec and group.modality in EMPHASIS_MODALITIES]
+        free = [j for j, group in enumerate(self.schema.groups) if j not in spec and group.modality in COMPLETED_MODALITIES]
         if not free:
             return draw(spec, n)
         picks = torch.stack([torch.multinomial(g.counts[j, :g.group_sizes[j]].float(), n, True, generator=generator) for j in free], 1)
@@ -221,12 +222,12 @@ class WeakLabelNet(nn.Module):
             emphasis: how far each specified label of a *how* group (the effort modality,
                 :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`) is pushed along its axis away from its group's
                 other labels (1: not at all, the paper's sampling); no other group is pushed.
-            complete: with the ``conditional``, ``product`` and ``marginal`` samplers, give every effort group
-                the specification leaves out one of its labels in each draw (as often as the training
-                demonstrations carry it) and draw the completed specification. A label's Gaussian spans the other
-                effort groups' labels, so without it a "long" draw can press between soft and hard, which no
-                demonstration does (measured: there "long" was judged long 0.80-0.82 of the time, 1.00 elsewhere).
-                ``paper`` (Algorithms 1 and 2) and ``mixture`` never complete.
+            complete: with the ``conditional``, ``product`` and ``marginal`` samplers, give every *how* group
+                (dabbing's force, duration and speed, pouring's side and amount) the specification leaves out one
+                of its labels in each draw (as often as the training demonstrations carry it) and draw the completed
+                specification. A label's Gaussian spans the other groups' labels, so without it a "long" draw can
+                press between soft and hard, which no demonstration does (measured: there "long" was judged long
+                0.80-0.82 of the time, 1.00 elsewhere). ``paper`` (Algorithms 1 and 2) and ``mixture`` never complete.
 
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).

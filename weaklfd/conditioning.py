@@ -7,7 +7,8 @@ N(mu_jl, Sigma_jl), fitted by weighted MLE to samples of q(c|x, i) of the demons
 a LightningModule keeps a :class:`LabelGaussians` in buffers through its ``state_dict``.
 
 Every sampler takes ``spread``, the scale of its draws' deviation from their Gaussian's mean: 1 (the
-default, the paper) samples the fitted Gaussians, 0 only their means (every draw alike); between
+default, the paper) samples the fitted Gaussians, 0 only their means (every draw alike, but for the
+labels a completion gives, WeakLabelNet.generate); between
 them it draws the more typical demonstrations of a label (the truncation trick of Brock et al.,
 2019): fewer draws fall where a label's demonstrations overlap another label's, at the cost of
 variety.

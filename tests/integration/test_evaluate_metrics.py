@@ -93,10 +93,16 @@ def test_workspace_scores_cover_the_workspace_scenes(metrics):
 def test_spread_zero_draws_every_label_s_typical_trajectory(smoke_ckpt, dataset_dir):
     from weaklfd.evaluation import evaluate_model
 
+    from weaklfd.pretrained import load_model
+
     m = evaluate_model(smoke_ckpt, dataset_dir, num=3, spread=0.0)
     assert m["spread"] == 0.0
-    for r in m["single"].values():  # every draw the label's mean: one trajectory per scene, judged all or nothing
-        assert r["variety"] == 0.0 and set(r["acc_per_scene"]) <= {0.0, 1.0}
+    # every draw is the mean of its completed specification: one trajectory per combination of the how labels left out
+    net, image = load_model(smoke_ckpt).net, torch.rand(3, 128, 128)
+    for spec, combinations in (({0: 1}, 8), ({3: 1}, 4), ({0: 1, 2: 1, 3: 0, 4: 1}, 1)):
+        c = net.generate(image, spec, n=200, seed=0, spread=0.0)["c"]
+        assert 1 <= len(torch.unique(c, dim=0)) <= combinations
+        assert len(torch.unique(net.generate(image, spec, n=20, seed=0, spread=0.0, complete=False)["c"], dim=0)) == 1
 
 
 def test_mean_is_the_mean_over_scenes(metrics):

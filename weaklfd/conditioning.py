@@ -436,6 +436,7 @@ SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a c
 DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
 DEFAULT_EMPHASIS = 1.25  # measured (docs/decisions.md, the emphasis row); the paper's sampling is 1
 EMPHASIS_MODALITIES = ("effort",)  # the groups a model's emphasis pushes: the press's force, duration and speed
+DEFAULT_COMPLETE = True  # measured (docs/decisions.md, the completion row): WeakLabelNet.generate completes the how groups
 COMPLETED_MODALITIES = ("effort", "manner")  # the how of a demonstration: left out of a specification, each draw picks a label
 
 

@@ -32,7 +32,7 @@ import torch
 from datamodules.datamodule import load_local
 from weaklfd.atomic import atomic_path
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread, drawn_emphasis
+from weaklfd.conditioning import DEFAULT_COMPLETE, DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread, drawn_emphasis
 from weaklfd.errors import EvaluationError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics.agreement import composition_name, compositions
@@ -449,7 +449,7 @@ def evaluate_model(
         "single_by_sampler": single_by_sampler,
         "composition": by_sampler[DEFAULT_SAMPLER],
         "sampler": DEFAULT_SAMPLER,
-        "completes_how_groups": True,  # unspecified effort / manner groups drawn as one of their labels (generate's complete)
+        "completes_how_groups": DEFAULT_COMPLETE,  # unspecified effort / manner groups drawn as one of their labels
         "composition_by_sampler": by_sampler,
         "composition_groups": list(COMPOSED_GROUPS[schema.task]),
         "composition_spatial": spatial,

@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    COMPLETED_MODALITIES, DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    COMPLETED_MODALITIES, DEFAULT_COMPLETE, DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
     sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
@@ -202,7 +202,7 @@ class WeakLabelNet(nn.Module):
     @torch.no_grad()
     def generate(
         self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
-        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS, complete: bool = True,
+        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS, complete: bool = DEFAULT_COMPLETE,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a specification (Algorithms 1 and 2 of the paper).
 

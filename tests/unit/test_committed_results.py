@@ -50,7 +50,7 @@ def test_every_link_of_a_results_page_resolves(markdown):
 
 # results/ keeps what a reader of the tables needs: the tables, the metrics and the figures they link
 # (checkpoints, run folders, logs, recipe copies and scripts stay in the git history)
-STUDIES = ("dabbing", "dabbing_effort_swap", "pouring", "pouring_manner_swap", "paper/dabbing", "paper/pouring")
+STUDIES = ("dabbing", "pouring", "paper/dabbing", "paper/pouring")
 
 
 def test_results_hold_only_tables_metrics_and_figures_and_stay_small():

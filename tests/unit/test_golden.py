@@ -27,6 +27,17 @@ LOSSES = json.loads((GOLDEN / "losses.json").read_text())
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")  # the outputs were frozen with one torch thread
 
+# the outputs were frozen with AVX2 kernels: other kernels (AVX512) sum in another order, so there the comparison
+# allows float32 round-off instead of asking for the same bits
+FROZEN_ON = "AVX2"
+BITWISE = torch.backends.cpu.get_cpu_capability() == FROZEN_ON
+ROUND_OFF = 1e-4  # relative: float32 round-off, grown through the network
+
+
+def frozen(value: float, rel: float = 0.0):
+    """``value`` exactly (or within ``rel``) on the freeze's kernels; within float32 round-off on others."""
+    return value if BITWISE and rel == 0.0 else pytest.approx(value, rel=max(rel, 0.0 if BITWISE else ROUND_OFF), abs=0.0 if BITWISE else 1e-6)
+
 
 def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:
     """As the freezing script: name -> uniform in +-1/sqrt(fan_in), seeded by crc32(name)."""
@@ -91,14 +102,14 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
         # (weaklfd.robot.fast_fk), and so the total: float round-off
         expected = {k: v for k, v in step["logs"].items() if not (k.endswith("/ce") and not weak)}  # no heads without labels
         press = any("press_transport" in k for k in expected)
-        assert float(loss) == (pytest.approx(step["loss"], rel=1e-6) if press else step["loss"]), (stage, step["batch"])
+        assert float(loss) == frozen(step["loss"], 1e-6 if press else 0.0), (stage, step["batch"])
         got = {k: float(v) for k, v in logs.items()}
         assert got.keys() == expected.keys()
         for k, v in expected.items():
-            assert got[k] == (pytest.approx(v, rel=1e-5) if press and ("press_transport" in k or k.endswith("/loss")) else v), k
+            assert got[k] == frozen(v, 1e-5 if press and ("press_transport" in k or k.endswith("/loss")) else 0.0), k
         if "disc_loss" in step:
             disc, _ = module.losses["latent_regularization"].discriminator_loss(c, module._noise("disc", step["batch"]))
-            assert float(disc.detach()) == step["disc_loss"]
+            assert float(disc.detach()) == frozen(step["disc_loss"])
 
 
 # exports frozen then and since replaced under models/: the frozen one's weights and examples, kept here
@@ -120,7 +131,8 @@ def test_the_committed_exports_generate_the_frozen_trajectories(task):
         spec = {int(g): l for g, l in s}
         seed = 7 + [json.dumps(x) for x in SPECS[task]].index(json.dumps(dict(s)))
         gen = model.net.generate(image, spec, n=3, seed=seed, sampler=sampler, emphasis=1.0)  # frozen at the paper's draws
-        torch.testing.assert_close(torch.cat([gen["positions"], gen["efforts"]], -1), expected, rtol=0, atol=0)
+        torch.testing.assert_close(torch.cat([gen["positions"], gen["efforts"]], -1), expected,
+                                   rtol=0 if BITWISE else ROUND_OFF, atol=0 if BITWISE else 1e-3)
 
 
 SPECS = {"dabbing": [{}, {"0": 0}, {"2": 1}, {"2": 1, "3": 1, "4": 1}, {"0": 0, "2": 1, "3": 1, "4": 1}],

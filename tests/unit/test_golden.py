@@ -36,7 +36,9 @@ ROUND_OFF = 1e-4  # relative: float32 round-off, grown through the network
 
 def frozen(value: float, rel: float = 0.0):
     """``value`` exactly (or within ``rel``) on the freeze's kernels; within float32 round-off on others."""
-    return value if BITWISE and rel == 0.0 else pytest.approx(value, rel=max(rel, 0.0 if BITWISE else ROUND_OFF), abs=0.0 if BITWISE else 1e-6)
+    if BITWISE:
+        return pytest.approx(value, rel=rel, abs=0.0) if rel else value
+    return pytest.approx(value, rel=max(rel, ROUND_OFF), abs=1e-6)
 
 
 def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:

@@ -24,8 +24,7 @@ from weaklfd.schema import DEMO_ID, IMAGE, LABELS, TRAJECTORY
 
 # the random streams of a step, by name; each number seeds its own generator (never renumber one)
 STREAMS = {"train": 0, "val": 1, "test": 2, "disc": 3, "train_transport": 10, "val_transport": 11, "test_transport": 12,
-           "train_transport_donor": 20, "val_transport_donor": 21, "test_transport_donor": 22,
-           "train_transport_rows": 30, "val_transport_rows": 31, "test_transport_rows": 32}
+           "train_transport_donor": 20, "val_transport_donor": 21, "test_transport_donor": 22}
 DIVERGED_HINT = "any checkpoint written holds the last finite epoch"  # what both TrainingDiverged lines tell the user
 
 

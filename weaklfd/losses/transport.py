@@ -119,22 +119,20 @@ def swapped_axes(net) -> list[int]:
 SWAPS = ("none", "each")  # where the transported decode takes c's non-spatial axes from (module docstring)
 
 
-def transported(step: Step, swap: str = "none", rows: int | None = None) -> dict:
-    """The decode the terms read, once per step, form and size: ``rows`` (the batch rows decoded, all of them for
-    ``rows`` None or at least the batch; else that many drawn at random), ``perm`` (the scene each decoded row is
-    decoded in), ``donors`` ((R, E): the row whose value of each of :func:`swapped_axes` was decoded; the row itself
-    for ``none``, a permutation per axis for ``each``), the decoded trajectory normalised (``decoded``) and in
-    radians and newton metres (``positions``/``efforts``), all of the R decoded rows, and the whole batch's own
-    trajectories (``own_positions``/``own_efforts``) and posterior means (``c``)."""
-    key = f"transported_{swap}" if rows is None else f"transported_{swap}_{rows}"
+def transported(step: Step, swap: str = "none") -> dict:
+    """The decode the terms read, once per step and form: ``perm`` (the scenes), ``donors`` ((B, E): the row whose
+    value of each of :func:`swapped_axes` was decoded; the row itself for ``none``, a permutation per axis for
+    ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
+    (``positions``/``efforts``), and the own trajectories (``own_positions``/``own_efforts``)."""
+    key = f"transported_{swap}"
     if key not in step.cache:
         net, batch = step.net, step.batch
         i = step.out["i"].detach()
         c = _posterior_mean(net, i, batch[TRAJECTORY])
         perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
         axes = swapped_axes(net)
-        picked = torch.arange(len(c), device=c.device)
-        donors = picked[:, None].repeat(1, len(axes))
+        rows = torch.arange(len(c), device=c.device)
+        donors = rows[:, None].repeat(1, len(axes))
         decoded = c
         if swap == "each":
             noise = step.noise("transport_donor")
@@ -142,15 +140,11 @@ def transported(step: Step, swap: str = "none", rows: int | None = None) -> dict
             decoded = c.clone()
             for k, a in enumerate(axes):
                 decoded[:, a] = c[donors[:, k], a]
-        if rows is not None and rows < len(c):  # a stream of its own: the full decode draws what it always drew
-            picked = torch.randperm(len(c), generator=step.noise("transport_rows"))[:rows].sort().values.to(c.device)
-            decoded, perm, donors = decoded[picked], perm[picked], donors[picked]
         normalized = net.decode(decoded, i[perm])
         positions, efforts = net.denormalize(normalized)
         own_positions, own_efforts = net.denormalize(batch[TRAJECTORY])
-        step.cache[key] = {"c": c, "rows": picked, "perm": perm, "donors": donors, "decoded": normalized,
-                           "positions": positions, "efforts": efforts, "own_positions": own_positions,
-                           "own_efforts": own_efforts}
+        step.cache[key] = {"c": c, "perm": perm, "donors": donors, "decoded": normalized, "positions": positions,
+                           "efforts": efforts, "own_positions": own_positions, "own_efforts": own_efforts}
     return step.cache[key]
 
 
@@ -162,17 +156,6 @@ def moved_point_error(made: torch.Tensor, own: torch.Tensor, here: torch.Tensor,
     found = torch.isfinite(target).all(-1)
     err = (made - torch.where(found[:, None], target, made.detach())).pow(2).sum(-1)
     return err[found].mean() if found.any() else c.sum() * 0.0
-
-
-def _rows(term: str, value) -> int | None:
-    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
-        raise ConfigError(f"{term}: rows must be a whole number >= 1 or null (the whole batch), got {value!r}")
-    return value
-
-
-def _with_rows(init_args: dict, rows: int | None) -> dict:
-    """A term's ``init_args`` with ``rows`` where it is set (a spec without it decodes every row)."""
-    return init_args if rows is None else {**init_args, "rows": rows}
 
 
 def _swap(term: str, value, name: str = "swap_efforts") -> str:
@@ -190,20 +173,18 @@ class Transport(LossTerm):
         weight: the term's weight.
         swap_efforts: ``none`` or ``each``: where the decode takes c's effort axes from (module docstring); the
             dab's target is the row's own in both.
-        rows: how many of the batch's rows the decode transports each step, drawn at random (null: all of them);
-            fewer is cheaper and noisier. Terms that name the same swap and rows share one decode.
     """
 
     name = "transport"
     summary = "dab transported to another scene"
     tasks = ("dabbing",)
 
-    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", rows: int | None = None):
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none"):
         super().__init__(weight)
-        self.swap_efforts, self.rows = _swap("Transport", swap_efforts), _rows("Transport", rows)
+        self.swap_efforts = _swap("Transport", swap_efforts)
 
     def init_args(self) -> dict:
-        return _with_rows({"weight": self.weight, "swap_efforts": self.swap_efforts}, self.rows)
+        return {"weight": self.weight, "swap_efforts": self.swap_efforts}
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -215,12 +196,12 @@ class Transport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_efforts, self.rows)
+        t = transported(step, self.swap_efforts)
         made = dab_landmarks(t["positions"], *self._geometry)
         with torch.no_grad():
             own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"])
-        cube, rows = step.batch[LANDMARKS][:, 0].to(made), t["rows"]
-        transport = moved_point_error(made, own[rows], cube[rows], cube[t["perm"]], t["c"])
+        cube = step.batch[LANDMARKS][:, 0].to(made)
+        transport = moved_point_error(made, own, cube, cube[t["perm"]], t["c"])
         return [self.weight * transport], {self.name: transport}
 
 
@@ -238,25 +219,21 @@ class PressTransport(LossTerm):
             duration band of their peak (:func:`~weaklfd.nn.losses.soft_held_fraction`) and when they peak, as a
             fraction of T (:func:`~weaklfd.nn.losses.soft_extreme_times`), squared errors summed).
         temperature: the smooth count's and the smooth peak time's temperature (``each``), in normalised units.
-        rows: how many of the batch's rows the decode transports each step, drawn at random (null: all of them);
-            fewer is cheaper and noisier. Terms that name the same swap and rows share one decode.
     """
 
     name = "press_transport"
     summary = "press transported to another scene"
     tasks = ("dabbing",)
 
-    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", temperature: float = 0.02,
-                 rows: int | None = None):
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", temperature: float = 0.02):
         super().__init__(weight)
-        self.swap_efforts, self.rows = _swap("PressTransport", swap_efforts), _rows("PressTransport", rows)
+        self.swap_efforts = _swap("PressTransport", swap_efforts)
         if not float(temperature) > 0:
             raise ConfigError(f"PressTransport: temperature must be > 0, got {temperature}")
         self.temperature = float(temperature)
 
     def init_args(self) -> dict:
-        return _with_rows({"weight": self.weight, "swap_efforts": self.swap_efforts, "temperature": self.temperature},
-                          self.rows)
+        return {"weight": self.weight, "swap_efforts": self.swap_efforts, "temperature": self.temperature}
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -267,20 +244,19 @@ class PressTransport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_efforts, self.rows)
+        t = transported(step, self.swap_efforts)
         with torch.no_grad():
             own_force = self._own(self._physics.contact_force, t["own_positions"], t["own_efforts"])
         force = self._physics.contact_force(t["positions"], t["efforts"])
         if self.swap_efforts == "each":
             press = self._feature_error(step, t, force, own_force)
         else:
-            err = (force - own_force[t["rows"]]) / self._physics.force_scale
+            err = (force - own_force) / self._physics.force_scale
             press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
 
     def _feature_error(self, step: Step, t: dict, force: torch.Tensor, own_force: torch.Tensor) -> torch.Tensor:
-        """The ``each`` form's squared feature errors, each against its own effort axis' donor, averaged over the
-        decoded rows."""
+        """The ``each`` form's squared feature errors, each against its own effort axis' donor, averaged over B."""
         donor = {g.name: t["donors"][:, k] for k, g in enumerate(swapped_groups(step.net))}
         band, scale = DabbingThresholds().band, self._physics.force_scale
         made, own = press_signals(t["decoded"][..., N_JOINTS:]), press_signals(step.batch[TRAJECTORY][..., N_JOINTS:])
@@ -310,16 +286,13 @@ class PourTransport(LossTerm):
         rim_z: the cups' rim height (m, base_link), onto which the pour point is dropped (the simulator's 0.80).
         swap_manner: ``none`` or ``each``.
         manner_weight: the manner error's weight (0: not scored).
-        rows: how many of the batch's rows the decode transports each step, drawn at random (null: all of them);
-            fewer is cheaper and noisier.
     """
 
     name = "pour_transport"
     summary = "pour transported to another scene"
     tasks = ("pouring",)
 
-    def __init__(self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0,
-                 rows: int | None = None):
+    def __init__(self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0):
         super().__init__(weight)
         if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
             raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
@@ -327,13 +300,12 @@ class PourTransport(LossTerm):
         if isinstance(manner_weight, bool) or not isinstance(manner_weight, (int, float)) or not manner_weight >= 0:
             raise ConfigError(f"PourTransport: manner_weight must be a number >= 0, got {manner_weight!r}")
         self.rim_z, self.swap_manner, self.manner_weight = float(rim_z), swap_manner, float(manner_weight)
-        self.rows = _rows("PourTransport", rows)
 
     def init_args(self) -> dict:
         out = {"weight": self.weight, "rim_z": self.rim_z}
         if self.swap_manner != "none" or self.manner_weight:
             out.update(swap_manner=self.swap_manner, manner_weight=self.manner_weight)
-        return _with_rows(out, self.rows)
+        return out
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -353,7 +325,7 @@ class PourTransport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_manner, self.rows)
+        t = transported(step, self.swap_manner)
         made = self._pour_point(t["positions"])
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])
@@ -361,8 +333,7 @@ class PourTransport(LossTerm):
         side, amount = t["donors"].unbind(1)  # the donors of the side and amount axes
         poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
         # the side donor's place at its cup, moved to the cup of the row's colour in the other scene
-        colour = poured[t["rows"]]
-        transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], colour], t["c"])
+        transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], poured], t["c"])
         parts, logs = [self.weight * transport], {self.name: transport}
         if self.manner_weight:
             with torch.no_grad():

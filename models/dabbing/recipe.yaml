@@ -9,9 +9,9 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: runs
+      save_dir: /tmp/s46/runs/dab_w32_s0
       name: vae_weak
-      version: null
+      version: v
       prefix: ''
       flush_logs_every_n_steps: 100
   callbacks:
@@ -96,7 +96,7 @@ model:
     trajectory_code_dim: 32
     image_encoder: keypoints
     image_code_norm: true
-    decoder_width: 64
+    decoder_width: 32
     time_features: 6
     regularizer:
       class_path: weaklfd.nn.GaussianKL

@@ -56,6 +56,8 @@ AFTER_FREEZE = {"pour_transport": "tests/unit/test_pour_transport.py"}
 # settings a frozen term gained in the recipes after the freeze: computed here as they were frozen, the new form
 # tested on its own (tests/unit/test_effort_swap.py)
 FROZEN_SETTINGS = {"transport": {"swap_efforts": "none"}, "press_transport": {"swap_efforts": "none", "weight": 10.0}}
+# network settings a recipe changed after the freeze: built here as they were frozen (the frozen weights have that shape)
+FROZEN_NETWORK = {"recipes/vae_weak.yaml": {"decoder_width": 64}}
 
 
 def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:
@@ -76,6 +78,8 @@ def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:
 def module_of(recipe: str, batches: dict, golden: dict | None = None) -> WeakLabelModule:
     cfg = yaml.safe_load((ROOT / recipe).read_text())
     model = dict(cfg["model"])
+    if golden is not None and recipe in FROZEN_NETWORK:
+        model["network"] = {**model["network"], **FROZEN_NETWORK[recipe]}
     if golden is not None and "losses" in model:
         model["losses"] = frozen_terms(model["losses"], golden)
     return WeakLabelModule(task=cfg["data"]["task"], group_sizes=batches["group_sizes"], group_axes=batches["group_axes"],

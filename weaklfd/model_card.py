@@ -322,7 +322,8 @@ def _loss_text(losses: list[dict] | None, config) -> str:
     return "Loss: " + " + ".join(terms) + norm + "."
 
 
-ENCODER_TEXT = {"conv": "A convolutional image encoder (the paper's)", "keypoints": "A keypoint image encoder (convolutions and a spatial softmax)"}
+ENCODER_TEXT = {"conv": "A convolutional image encoder (the paper's)", "keypoints": "A keypoint image encoder (convolutions and a spatial softmax)",
+                "keypoints+norm": "A keypoint image encoder (group-normalised convolutions and a spatial softmax)"}
 
 
 def _architecture(model: WeakLabelModel, losses: list[dict] | None) -> str:
@@ -331,8 +332,9 @@ def _architecture(model: WeakLabelModel, losses: list[dict] | None) -> str:
     return (
         f"An image-conditioned variational autoencoder over PR2 right-arm trajectories ({steps} steps x "
         f"{channels} channels: 7 joint angles and 7 joint efforts, normalised per channel to [-1, 1]). "
-        f"{ENCODER_TEXT[config.image_encoder]} maps the 128x128 RGB scene to a code i (|i| = {config.image_code_dim}"
-        f"{', standardised with its training statistics' if config.image_code_norm else ''}); "
+        f"{ENCODER_TEXT[config.image_encoder + ('+norm' if config.keypoint_norm else '')]} maps the 128x128 RGB scene to a code i (|i| = {config.image_code_dim}"
+        f"{', standardised with its training statistics' if config.image_code_norm else ''}"
+        f"{', learnt from the scene loss alone' if config.image_code_detached else ''}); "
         f"a trajectory encoder maps the trajectory to tau (|tau| = {config.trajectory_code_dim}); an MLP maps "
         f"(i, tau) to the posterior over the latent c (|c| = {config.latent_dim}); a temporal convolutional "
         f"decoder maps (c, i) back to the trajectory. In training, one classifier head per concept group reads its own "

@@ -1,5 +1,5 @@
 # lightning.pytorch==2.6.6
-seed_everything: 2
+seed_everything: 1
 trainer:
   accelerator: auto
   strategy: auto
@@ -9,9 +9,9 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: runs
-      name: pour_manner_s2
-      version: null
+      save_dir: /tmp/s47/runs/C1_s1
+      name: pouring-vae_weak
+      version: v
       prefix: ''
       flush_logs_every_n_steps: 100
   callbacks:
@@ -96,7 +96,9 @@ model:
     trajectory_code_dim: 32
     image_encoder: keypoints
     image_code_norm: false
-    decoder_width: 64
+    image_code_detached: true
+    keypoint_norm: true
+    decoder_width: 32
     time_features: 6
     regularizer:
       class_path: weaklfd.nn.GaussianKL
@@ -140,8 +142,8 @@ data:
   val_fraction: 0.1
   seed: 0
   num_workers: 0
-  pan_rotation: 0.0
+  pan_rotation: 0.1
   build_seed: 0
-run_name: pour_manner_s2
+run_name: pouring-vae_weak
 ckpt_path: null
 weights_only: null

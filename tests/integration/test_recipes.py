@@ -60,9 +60,10 @@ PAPER = [p for p in ALL if p.relative_to(RECIPES).parts[0] == "paper"]
 DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (docs/decisions.md): the architecture's settings,
 # the paper's loss weights, and the terms they add
-NETWORK_DEVIATIONS = {"image_code_dim", "image_encoder", "decoder_width", "time_features", "image_code_norm"}
+NETWORK_DEVIATIONS = {"image_code_dim", "image_encoder", "decoder_width", "time_features", "image_code_norm", "image_code_detached",
+                      "keypoint_norm"}
 ADDED_TERMS = {"SceneLandmarks", "PositionAdversary", "Extremes", "Timing", "Independence", "Transport", "PressTransport", "PourTransport"}
-DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": set()}  # the scene augmentation: measured on dabbing only
+DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": {"pan_rotation"}}  # the scene augmentation
 
 
 def _terms(cfg: dict) -> dict[str, dict]:

@@ -256,3 +256,37 @@ def test_image_code_norm_evaluates_with_the_codes_statistics_over_the_training_s
         i = module.net.image_encoder(datamodule.train_set.images.float() / 255.0)
     expected_std = (raw.var(0) / (raw.var(0) + norm.eps)).sqrt()  # BatchNorm's eps floors a tiny variance
     assert torch.allclose(i.mean(0), torch.zeros(2), atol=1e-3) and torch.allclose(i.std(0), expected_std, rtol=2e-2)
+
+
+@pytest.mark.parametrize("detached", [False, True])
+def test_a_detached_image_code_learns_from_the_scene_loss_alone(detached: bool):
+    from weaklfd.schema import LANDMARKS
+
+    torch.manual_seed(0)
+    module = WeakLabelModule(network={"image_encoder": "keypoints", "image_code_detached": detached},
+                             losses=[*paper(), term("SceneLandmarks", weight=1.0)], task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2])
+    batch = _batch()
+    batch[LABELS] = batch[LABELS][:, :3]
+    batch[LANDMARKS] = torch.rand(4, 2, 2) * 2 - 1
+    encoder = module.net.image_encoder
+    _, logs, _ = module._losses(batch, "train")
+    (logs["train/mse"] + logs["train/reg"] + logs["train/ce"]).backward(retain_graph=True)
+    from_trajectory = [p.grad for p in encoder.parameters()]
+    assert all(g is None or not g.any() for g in from_trajectory) == detached  # the posterior's and decoder's gradient
+    module.zero_grad()
+    logs["train/scene"].backward()
+    assert all(p.grad is not None and p.grad.any() for p in encoder.parameters() if p.requires_grad and p.dim() > 1)
+    # the posterior and the decoder read the same values either way
+    module.net.eval()
+    out = module.net(batch[IMAGE], batch[TRAJECTORY])
+    assert torch.equal(out["mean"], module.net.encode(batch[IMAGE], batch[TRAJECTORY])[1])
+
+
+def test_keypoint_norm_puts_group_norms_in_the_keypoint_encoder_and_needs_that_encoder():
+    net = WeakLabelModule(network={"image_encoder": "keypoints", "keypoint_norm": True}).net
+    assert sum(isinstance(m, torch.nn.GroupNorm) for m in net.image_encoder.modules()) == 2
+    assert not any(isinstance(m, torch.nn.GroupNorm) for m in WeakLabelModule(network={"image_encoder": "keypoints"}).net.modules())
+    with pytest.raises(ConfigError, match="keypoint_norm needs image_encoder: keypoints"):
+        WeakLabelModule(network={"keypoint_norm": True})
+    with pytest.raises(ConfigError, match="image_code_detached must be true or false"):
+        WeakLabelModule(network={"image_code_detached": "yes"})

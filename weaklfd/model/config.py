@@ -58,6 +58,12 @@ class Architecture:
             reads object positions, :class:`~weaklfd.nn.keypoints.KeypointImageEncoder`).
         image_code_norm: standardise the image code (a BatchNorm without affine parameters); evaluated with
             the statistics of the whole training set at the epoch's final weights.
+        image_code_detached: the posterior and the decoder read i without a gradient back into the image
+            encoder, which then learns from the scene loss alone (``SceneLandmarks``): i is where the objects are,
+            and nothing the trajectory terms would rather have it carry.
+        keypoint_norm: the ``keypoints`` encoder normalises its first two convolutions' maps (GroupNorm, 4 groups):
+            regressing the two cups' positions alone it left chance in each of 6 initialisations; without it 2 of 6
+            stayed there.
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         regularizer: the latent family: ``weaklfd.nn.GaussianKL`` (VAE), ``weaklfd.nn.AdversarialUniform``
@@ -69,6 +75,8 @@ class Architecture:
     trajectory_code_dim: int = 32
     image_encoder: str = "conv"
     image_code_norm: bool = False
+    image_code_detached: bool = False
+    keypoint_norm: bool = False
     decoder_width: int = 20
     time_features: int = 0
     regularizer: Union[str, dict, None] = field(default_factory=lambda: {"class_path": REGULARIZERS[0], "init_args": {}})
@@ -79,8 +87,11 @@ class Architecture:
         _positive_int("time_features", self.time_features, low=0)
         if self.image_encoder not in IMAGE_ENCODERS:
             raise ConfigError(f"image_encoder must be one of {', '.join(IMAGE_ENCODERS)}, got {self.image_encoder!r}")
-        if not isinstance(self.image_code_norm, bool):
-            raise ConfigError(f"image_code_norm must be true or false, got {self.image_code_norm!r}")
+        if self.keypoint_norm is True and self.image_encoder != "keypoints":
+            raise ConfigError(f"keypoint_norm needs image_encoder: keypoints, got {self.image_encoder!r}")
+        for name in ("image_code_norm", "image_code_detached", "keypoint_norm"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
         self.regularizer = regularizer_spec(self.regularizer)
 
     @property

@@ -43,7 +43,8 @@ class WeakLabelNet(nn.Module):
         self.schema = task_schema(config.task)
         steps, channels = config.trajectory_shape
         z, groups = config.latent_dim, len(config.group_sizes)
-        self.image_encoder = IMAGE_ENCODERS[config.image_encoder](config.image_code_dim)
+        norm = {"norm": True} if config.keypoint_norm else {}
+        self.image_encoder = IMAGE_ENCODERS[config.image_encoder](config.image_code_dim, **norm)
         if config.image_code_norm:
             self.image_encoder = nn.Sequential(self.image_encoder, nn.BatchNorm1d(config.image_code_dim, affine=False))
         self.trajectory_encoder = TrajectoryEncoder(channels, steps, config.trajectory_code_dim)
@@ -79,9 +80,11 @@ class WeakLabelNet(nn.Module):
 
         Returns ``i``, ``mean``, ``logvar``, ``c``, ``recon`` and the regulariser's extras (GS: ``tau``, ``group_logits``).
         """
-        i, mean, logvar = self.encode(image, trajectory)
+        i = self.image_encoder(image)
+        read = i.detach() if self.config.image_code_detached else i  # what the posterior and the decoder see
+        mean, logvar = self.posterior(read, trajectory)
         c, extra = self.regularizer.sample(mean, logvar, step, generator)
-        return {"i": i, "mean": mean, "logvar": logvar, "c": c, "recon": self.decode(c, i), **extra}
+        return {"i": i, "mean": mean, "logvar": logvar, "c": c, "recon": self.decode(c, read), **extra}
 
     def denormalize(self, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(..., T, 14) in [-1, 1] -> joint positions (rad) and efforts (N m), each (..., T, 7)."""

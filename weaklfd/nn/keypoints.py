@@ -50,13 +50,18 @@ class KeypointImageEncoder(nn.Module):
             values is near uniform and the keypoints barely move with the scene: regressing the
             cube's position from the image, 500 Adam steps (batch 8) left the error at the
             positions' variance (0.044); from 0.1 or 0.02 it fell below 1e-4 within 300 steps.
+        norm: a GroupNorm (4 groups) after each of the first two convolutions. Without it, regressing the
+            two cups' positions alone from the pouring scenes (three epochs of the augmented training set)
+            stayed at chance from 2 of 6 initialisations (no cup's u was learnt at all); with it each of 6
+            left chance within three epochs (0.002-0.012).
     """
 
-    def __init__(self, code_dim: int = 4, keypoints: int = 16, hidden: int = 64, temperature: float = 0.1):
+    def __init__(self, code_dim: int = 4, keypoints: int = 16, hidden: int = 64, temperature: float = 0.1, norm: bool = False):
         super().__init__()
+        groups = (lambda c: [nn.GroupNorm(4, c)]) if norm else (lambda c: [])
         self.convs = nn.Sequential(
-            nn.Conv2d(3, 16, kernel_size=5, padding=2, stride=2), nn.ReLU(),
-            nn.Conv2d(16, 32, kernel_size=3, padding=1, stride=2), nn.ReLU(),
+            nn.Conv2d(3, 16, kernel_size=5, padding=2, stride=2), *groups(16), nn.ReLU(),
+            nn.Conv2d(16, 32, kernel_size=3, padding=1, stride=2), *groups(32), nn.ReLU(),
             nn.Conv2d(32, keypoints, kernel_size=3, padding=1),
         )
         self.keypoints = SpatialSoftmax(temperature)

@@ -9,7 +9,8 @@ model:
     latent_dim: 8
     image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more
     image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
-    image_code_norm: true  # paper: none; i standardised, so it cannot shrink; evaluated with its training statistics
+    keypoint_norm: true  # paper: none; group-normalised convolutions, so every initialisation finds the cube
+    image_code_detached: true  # paper: none; i is learnt from the scene loss alone: where the cube is
     decoder_width: 32  # paper 20; the other dabbing recipes 64 (docs/decisions.md: 32 measured on VAE-weak only)
     time_features: 6  # Fourier features of time into the decoder (paper: none)
     regularizer:

@@ -1,5 +1,5 @@
 # lightning.pytorch==2.6.6
-seed_everything: 0
+seed_everything: 1
 trainer:
   accelerator: auto
   strategy: auto
@@ -9,7 +9,7 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: /tmp/s46/runs/dab_w32_s0
+      save_dir: /tmp/s47/runs/D1_s1
       name: vae_weak
       version: v
       prefix: ''
@@ -95,7 +95,9 @@ model:
     image_code_dim: 2
     trajectory_code_dim: 32
     image_encoder: keypoints
-    image_code_norm: true
+    image_code_norm: false
+    image_code_detached: true
+    keypoint_norm: true
     decoder_width: 32
     time_features: 6
     regularizer:

@@ -82,12 +82,14 @@ def test_row_memo_gives_each_row_as_its_batch_computes_it():
     assert len(small.rows) == 4
 
 
-def default_module() -> tuple[WeakLabelModule, dict]:
+def default_module(**network) -> tuple[WeakLabelModule, dict]:
+    """The default dabbing recipe's module (``network``: settings changed from the recipe's)."""
     batches = torch.load(GOLDEN / "batches_dabbing.pt", weights_only=True)
     cfg = yaml.safe_load((ROOT / "recipes" / "vae_weak.yaml").read_text())
+    model = {**cfg["model"], "network": {**cfg["model"]["network"], **network}}
     torch.manual_seed(0)
     module = WeakLabelModule(task="dabbing", group_sizes=batches["group_sizes"], group_axes=batches["group_axes"],
-                             trajectory_shape=tuple(batches["trajectory_shape"]), **cfg["model"])
+                             trajectory_shape=tuple(batches["trajectory_shape"]), **model)
     module.net.channel_min.copy_(batches["channel_min"])
     module.net.channel_max.copy_(batches["channel_max"])
     return module, batches
@@ -161,7 +163,7 @@ def reference_refresh(net, dataset, batch_size: int = 64) -> tuple[torch.Tensor,
 
 
 def test_the_image_code_refresh_keeps_the_images_and_gives_the_same_statistics():
-    module, _ = default_module()
+    module, _ = default_module(image_code_norm=True, image_code_detached=False)  # the refresh is image_code_norm's
     net, g = module.net, torch.Generator().manual_seed(4)
     n = 5
     dataset = DemoDataset(torch.randint(0, 256, (n, 3, 128, 128), dtype=torch.uint8, generator=g),

@@ -65,7 +65,12 @@ class WeakLabelNet(nn.Module):
     def encode(self, image: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(B, 3, H, W), (B, T, C) -> image code i (B, I), posterior mean and log-variance (B, Z)."""
         i = self.image_encoder(image)
-        return (i, *self.posterior(i, trajectory))
+        return (i, *self.posterior(self.read_image_code(i), trajectory))
+
+    def read_image_code(self, i: torch.Tensor) -> torch.Tensor:
+        """i as the posterior and the decoder read it: without a gradient back into the image encoder under
+        ``image_code_detached`` (the encoder then learns from the scene loss alone), else i itself."""
+        return i.detach() if self.config.image_code_detached else i
 
     def posterior(self, i: torch.Tensor, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(B, I) image code, (B, T, C) trajectory -> posterior mean and log-variance (B, Z)."""
@@ -80,11 +85,9 @@ class WeakLabelNet(nn.Module):
 
         Returns ``i``, ``mean``, ``logvar``, ``c``, ``recon`` and the regulariser's extras (GS: ``tau``, ``group_logits``).
         """
-        i = self.image_encoder(image)
-        read = i.detach() if self.config.image_code_detached else i  # what the posterior and the decoder see
-        mean, logvar = self.posterior(read, trajectory)
+        i, mean, logvar = self.encode(image, trajectory)
         c, extra = self.regularizer.sample(mean, logvar, step, generator)
-        return {"i": i, "mean": mean, "logvar": logvar, "c": c, "recon": self.decode(c, read), **extra}
+        return {"i": i, "mean": mean, "logvar": logvar, "c": c, "recon": self.decode(c, self.read_image_code(i)), **extra}
 
     def denormalize(self, trajectory: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(..., T, 14) in [-1, 1] -> joint positions (rad) and efforts (N m), each (..., T, 7)."""

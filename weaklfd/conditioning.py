@@ -435,7 +435,8 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
 SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
 DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
 DEFAULT_EMPHASIS = 1.25  # measured (docs/decisions.md, the emphasis row); the paper's sampling is 1
-EMPHASIS_MODALITIES = ("effort",)  # the groups a model's emphasis pushes: the press's force, duration and speed
+EMPHASIS_MODALITIES = ("effort", "manner")  # the groups a model's emphasis pushes: the how of a demonstration (dabbing's force, duration
+# and speed; pouring's side and amount), never where (docs/decisions.md, the emphasis row)
 DEFAULT_COMPLETE = True  # measured (docs/decisions.md, the completion row): WeakLabelNet.generate completes the how groups
 COMPLETED_MODALITIES = ("effort", "manner")  # the how of a demonstration: left out of a specification, each draw picks a label
 
@@ -443,25 +444,27 @@ COMPLETED_MODALITIES = ("effort", "manner")  # the how of a demonstration: left 
 def group_emphasis(groups, spec: dict[int, int], emphasis: float) -> dict[int, float]:
     """``emphasis`` for each specified group of an :data:`EMPHASIS_MODALITIES` modality (``groups``: the task's
     LabelGroups), none for the others (measured, docs/decisions.md): further out along the depth axis a dab lands
-    nearer the robot, where the same press reads soft, and pushing pouring's cup, side and amount lowered its
-    compositions.
+    nearer the robot, where the same press reads soft, and pushing pouring's cup with its side and amount lowered
+    its compositions, where pushing side and amount alone raised them.
 
     Example:
         >>> from weaklfd.schema import task_schema
         >>> group_emphasis(task_schema("dabbing").groups, {0: 1, 2: 1}, 1.5)
         {2: 1.5}
+        >>> group_emphasis(task_schema("pouring").groups, {0: 1, 1: 1, 2: 0}, 1.25)
+        {1: 1.25, 2: 1.25}
     """
     return {j: float(emphasis) for j in spec if groups[j].modality in EMPHASIS_MODALITIES}
 
 
 def drawn_emphasis(groups, emphasis: float) -> float:
     """The emphasis a task's draws are made at: ``emphasis``, or 1 where no group is of an
-    :data:`EMPHASIS_MODALITIES` modality (pouring), whose draws are then the paper's whatever was asked.
+    :data:`EMPHASIS_MODALITIES` modality, whose draws are then the paper's whatever was asked.
 
     Example:
         >>> from weaklfd.schema import task_schema
         >>> drawn_emphasis(task_schema("dabbing").groups, 1.25), drawn_emphasis(task_schema("pouring").groups, 1.25)
-        (1.25, 1.0)
+        (1.25, 1.25)
     """
     return float(emphasis) if any(g.modality in EMPHASIS_MODALITIES for g in groups) else 1.0
 

@@ -403,7 +403,7 @@ def evaluate_model(
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
-    emphasis = drawn_emphasis(schema.groups, emphasis)  # recorded as drawn: 1 for pouring, which has no effort group
+    emphasis = drawn_emphasis(schema.groups, emphasis)  # recorded as drawn
     draws = {"spread": spread, "emphasis": emphasis}
     labeler = make_labeler(module)
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)

@@ -489,8 +489,8 @@ def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> lis
     draws = [f"{name} {metrics[name]:g}" for name, paper in PAPER_DRAWS.items() if _number(metrics.get(name)) not in (None, paper)]
     if draws:
         items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
-                     f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the effort labels "
-                     "only) unless given `--spread` / `--emphasis`.")
+                     f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the how labels "
+                     "only: force, duration, speed; pouring's side and amount) unless given `--spread` / `--emphasis`.")
     if metrics.get("completes_how_groups"):
         items.append("**Unspecified how labels.** With the default `marginal` sampler each draw gives every how group "
                      "(force, duration, speed; pouring's side and amount) "

@@ -364,7 +364,7 @@ def reproduce(
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
-    emphasis = drawn_emphasis(task_schema(task).groups, check_emphasis(emphasis, "--emphasis"))  # 1 for pouring
+    emphasis = drawn_emphasis(task_schema(task).groups, check_emphasis(emphasis, "--emphasis"))
     draws = {"spread": check_spread(spread, "--spread"), "emphasis": emphasis}
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")

@@ -408,7 +408,7 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
         f"Settings: {summary['epochs']} epochs, seeds {summary['seeds']}, {summary['num']} samples per test scene and label, "
         f"{summary['scenes']} test scenes"
         + ("" if summary.get("spread", 1.0) == 1.0 else f", latent draws at spread {summary['spread']:g} (1: the paper's sampling)")
-        + ("" if summary.get("emphasis", 1.0) == 1.0 else f", effort labels drawn at emphasis {summary['emphasis']:g} along their axes (1: the paper's sampling)")
+        + ("" if summary.get("emphasis", 1.0) == 1.0 else f", how labels drawn at emphasis {summary['emphasis']:g} along their axes (1: the paper's sampling)")
         + ". Accuracy: mean (std) over test scenes and seeds; MAE: landmark error of the "
         "misclassified trajectories in normalised image coordinates (u / width, v / height)."
         + _partial_seeds(summary),

@@ -8,7 +8,9 @@ model:
   network:
     latent_dim: 8
     image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
-    decoder_width: 64  # paper 20
+    keypoint_norm: true  # paper: none; group-normalised convolutions, so every initialisation finds both cups
+    image_code_detached: true  # paper: none; i is learnt from the scene loss alone: where the cups are
+    decoder_width: 32  # paper 20 (docs/decisions.md)
     time_features: 6  # Fourier features of time into the decoder (paper: none)
     regularizer:
       class_path: weaklfd.nn.GaussianKL
@@ -30,3 +32,4 @@ data:
   task: pouring
   batch_size: 8
   copies: 10
+  pan_rotation: 0.1  # paper: none; augmented copies turn scene and arm about the shoulder pan (docs/decisions.md)

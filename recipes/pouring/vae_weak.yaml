@@ -10,7 +10,7 @@ model:
     image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
     keypoint_norm: true  # paper: none; group-normalised convolutions, so every initialisation finds both cups
     image_code_detached: true  # paper: none; i is learnt from the scene loss alone: where the cups are
-    decoder_width: 32  # paper 20; the other pouring recipes 64 (docs/decisions.md: measured on VAE-weak only)
+    decoder_width: 32  # paper 20 (docs/decisions.md)
     time_features: 6  # Fourier features of time into the decoder (paper: none)
     regularizer:
       class_path: weaklfd.nn.GaussianKL

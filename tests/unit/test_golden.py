@@ -57,8 +57,9 @@ AFTER_FREEZE = {"pour_transport": "tests/unit/test_pour_transport.py"}
 # tested on its own (tests/unit/test_effort_swap.py)
 FROZEN_SETTINGS = {"transport": {"swap_efforts": "none"}, "press_transport": {"swap_efforts": "none", "weight": 10.0}}
 # network settings a recipe changed after the freeze: built here as they were frozen (the frozen weights have that shape)
-FROZEN_NETWORK = {"recipes/vae_weak.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False, "image_code_norm": True},
-                  "recipes/pouring/vae_weak.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False}}
+FROZEN_NETWORK = {"recipes/vae_weak.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False, "image_code_norm": True}}
+FROZEN_NETWORK |= {f"recipes/pouring/{variant}.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False}
+                   for variant in ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")}
 
 
 def frozen_terms(losses: list[dict], golden: dict) -> list[dict]:

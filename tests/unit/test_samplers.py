@@ -172,6 +172,17 @@ def test_an_emphasis_per_group_pushes_only_the_groups_it_names():
     assert torch.equal(sample_marginal_product(g, spec, 5, gen(), emphasis={}), sample_marginal_product(g, spec, 5, gen()))
 
 
+def test_the_default_emphasis_pushes_the_how_groups_of_both_tasks_and_never_where():
+    from weaklfd.conditioning import drawn_emphasis, group_emphasis
+    from weaklfd.schema import task_schema
+
+    dabbing, pouring = task_schema("dabbing").groups, task_schema("pouring").groups
+    assert group_emphasis(dabbing, {0: 1, 1: 0, 2: 1, 3: 0, 4: 1}, 1.25) == {2: 1.25, 3: 1.25, 4: 1.25}  # not left / front
+    assert group_emphasis(pouring, {0: 1, 1: 1, 2: 0}, 1.25) == {1: 1.25, 2: 1.25}  # side and amount, never the cup
+    assert group_emphasis(pouring, {0: 0}, 1.25) == {}
+    assert drawn_emphasis(pouring, 1.25) == drawn_emphasis(dabbing, 1.25) == 1.25
+
+
 def test_emphasis_one_is_the_paper_and_zero_is_the_midpoint():
     g = _gaussians()
     assert torch.equal(sample_product(g, {0: 1, 1: 0}, 7, torch.Generator().manual_seed(2), emphasis=1.0),

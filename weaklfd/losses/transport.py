@@ -119,25 +119,28 @@ def swapped_axes(net) -> list[int]:
 SWAPS = ("none", "each")  # where the transported decode takes c's non-spatial axes from (module docstring)
 
 
-def transported(step: Step, swap: str = "none") -> dict:
-    """The decode the terms read, once per step and form: ``perm`` (the scenes), ``donors`` ((B, E): the row whose
-    value of each of :func:`swapped_axes` was decoded; the row itself for ``none``, a permutation per axis for
-    ``each``), the decoded trajectory normalised (``decoded``) and in radians and newton metres
-    (``positions``/``efforts``), and the own trajectories (``own_positions``/``own_efforts``)."""
-    key = f"transported_{swap}"
+def transported(step: Step, swap: str = "none", rows: int | None = None) -> dict:
+    """The decode the terms read, once per step, form and ``rows``: the batch's first ``rows`` rows (None: all; the
+    batch is shuffled, so they are a random part of it) decoded, ``perm`` ((R,): the scene each is decoded in, any
+    of the batch's), ``donors`` ((R, E): the row, any of the batch's, whose value of each of
+    :func:`swapped_axes` was decoded; the row itself for ``none``, a permutation per axis for ``each``), the decoded
+    trajectory normalised (``decoded``) and in radians and newton metres (``positions``/``efforts``), and the
+    batch's own trajectories, every row (``own_positions``/``own_efforts``). Fewer rows draw the same
+    permutations and keep their first ``rows`` entries, so those rows decode as they would in the whole batch."""
+    key = f"transported_{swap}" if rows is None else f"transported_{swap}_{rows}"
     if key not in step.cache:
         net, batch = step.net, step.batch
         i = step.out["i"].detach()
         c = _posterior_mean(net, i, batch[TRAJECTORY])
-        perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)
+        n = len(c) if rows is None else min(rows, len(c))
+        perm = torch.randperm(len(c), generator=step.noise("transport")).to(c.device)[:n]
         axes = swapped_axes(net)
-        rows = torch.arange(len(c), device=c.device)
-        donors = rows[:, None].repeat(1, len(axes))
-        decoded = c
+        donors = torch.arange(n, device=c.device)[:, None].repeat(1, len(axes))
+        decoded = c[:n]
         if swap == "each":
             noise = step.noise("transport_donor")
-            donors = torch.stack([torch.randperm(len(c), generator=noise) for _ in axes], dim=1).to(c.device)
-            decoded = c.clone()
+            donors = torch.stack([torch.randperm(len(c), generator=noise) for _ in axes], dim=1).to(c.device)[:n]
+            decoded = c[:n].clone()
             for k, a in enumerate(axes):
                 decoded[:, a] = c[donors[:, k], a]
         normalized = net.decode(decoded, i[perm])
@@ -164,6 +167,12 @@ def _swap(term: str, value, name: str = "swap_efforts") -> str:
     return value
 
 
+def _rows(term: str, value) -> int | None:
+    if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 2):
+        raise ConfigError(f"{term}: rows must be an integer >= 2 or null (every row), got {value!r}")
+    return value
+
+
 class Transport(LossTerm):
     """weight * D: the squared error (landmark units, [-1, 1]; summed over u and v, averaged over the rows whose
     cubes were both found, 0 if none) of the transported trajectory's dab (the tool's lowest point, in the image)
@@ -173,18 +182,19 @@ class Transport(LossTerm):
         weight: the term's weight.
         swap_efforts: ``none`` or ``each``: where the decode takes c's effort axes from (module docstring); the
             dab's target is the row's own in both.
+        rows: the batch's rows decoded in another scene (:func:`transported`; None: every row).
     """
 
     name = "transport"
     summary = "dab transported to another scene"
     tasks = ("dabbing",)
 
-    def __init__(self, weight: float = 1.0, swap_efforts: str = "none"):
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", rows: int | None = None):
         super().__init__(weight)
-        self.swap_efforts = _swap("Transport", swap_efforts)
+        self.swap_efforts, self.rows = _swap("Transport", swap_efforts), _rows("Transport", rows)
 
     def init_args(self) -> dict:
-        return {"weight": self.weight, "swap_efforts": self.swap_efforts}
+        return {"weight": self.weight, "swap_efforts": self.swap_efforts} | ({} if self.rows is None else {"rows": self.rows})
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -196,12 +206,13 @@ class Transport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_efforts)
+        t = transported(step, self.swap_efforts, self.rows)
         made = dab_landmarks(t["positions"], *self._geometry)
+        n = len(made)
         with torch.no_grad():
-            own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"])
+            own = self._own(lambda positions: dab_landmarks(positions, *self._geometry), t["own_positions"][:n])
         cube = step.batch[LANDMARKS][:, 0].to(made)
-        transport = moved_point_error(made, own, cube, cube[t["perm"]], t["c"])
+        transport = moved_point_error(made, own, cube[:n], cube[t["perm"]], t["c"])
         return [self.weight * transport], {self.name: transport}
 
 
@@ -219,21 +230,24 @@ class PressTransport(LossTerm):
             duration band of their peak (:func:`~weaklfd.nn.losses.soft_held_fraction`) and when they peak, as a
             fraction of T (:func:`~weaklfd.nn.losses.soft_extreme_times`), squared errors summed).
         temperature: the smooth count's and the smooth peak time's temperature (``each``), in normalised units.
+        rows: the batch's rows decoded in another scene (:func:`transported`; None: every row); the donors are
+            any of the batch's rows.
     """
 
     name = "press_transport"
     summary = "press transported to another scene"
     tasks = ("dabbing",)
 
-    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", temperature: float = 0.02):
+    def __init__(self, weight: float = 1.0, swap_efforts: str = "none", temperature: float = 0.02, rows: int | None = None):
         super().__init__(weight)
-        self.swap_efforts = _swap("PressTransport", swap_efforts)
+        self.swap_efforts, self.rows = _swap("PressTransport", swap_efforts), _rows("PressTransport", rows)
         if not float(temperature) > 0:
             raise ConfigError(f"PressTransport: temperature must be > 0, got {temperature}")
         self.temperature = float(temperature)
 
     def init_args(self) -> dict:
-        return {"weight": self.weight, "swap_efforts": self.swap_efforts, "temperature": self.temperature}
+        out = {"weight": self.weight, "swap_efforts": self.swap_efforts, "temperature": self.temperature}
+        return out | ({} if self.rows is None else {"rows": self.rows})
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -244,14 +258,14 @@ class PressTransport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_efforts)
+        t = transported(step, self.swap_efforts, self.rows)
         with torch.no_grad():
             own_force = self._own(self._physics.contact_force, t["own_positions"], t["own_efforts"])
         force = self._physics.contact_force(t["positions"], t["efforts"])
         if self.swap_efforts == "each":
             press = self._feature_error(step, t, force, own_force)
         else:
-            err = (force - own_force) / self._physics.force_scale
+            err = (force - own_force[: len(force)]) / self._physics.force_scale
             press = err.pow(2).sum(dim=(1, 2)).mean()
         return [self.weight * press], {self.name: press}
 
@@ -333,7 +347,7 @@ class PourTransport(LossTerm):
         side, amount = t["donors"].unbind(1)  # the donors of the side and amount axes
         poured = (own[:, None] - cups).norm(dim=-1).nan_to_num(float("inf")).argmin(dim=1)  # (B,) the cup it poured into
         # the side donor's place at its cup, moved to the cup of the row's colour in the other scene
-        transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], poured], t["c"])
+        transport = moved_point_error(made, own[side], cups[side, poured[side]], cups[t["perm"], poured[: len(made)]], t["c"])
         parts, logs = [self.weight * transport], {self.name: transport}
         if self.manner_weight:
             with torch.no_grad():

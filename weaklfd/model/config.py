@@ -64,6 +64,8 @@ class Architecture:
         keypoint_norm: the ``keypoints`` encoder normalises its first two convolutions' maps (GroupNorm, 4 groups):
             regressing the two cups' positions alone it left chance in each of 6 initialisations; without it 2 of 6
             stayed there.
+        keypoint_pool: the ``keypoints`` encoder reads the scene average-pooled by this factor (1: at 128x128; 2: its
+            convolutions cost a quarter, the keypoint maps 16x16).
         decoder_width: channels of the TCN decoder's hidden blocks (paper: 20).
         time_features: Fourier features of time fed to the decoder (paper: 0, the time channel only).
         regularizer: the latent family: ``weaklfd.nn.GaussianKL`` (VAE), ``weaklfd.nn.AdversarialUniform``
@@ -77,6 +79,7 @@ class Architecture:
     image_code_norm: bool = False
     image_code_detached: bool = False
     keypoint_norm: bool = False
+    keypoint_pool: int = 1
     decoder_width: int = 20
     time_features: int = 0
     regularizer: Union[str, dict, None] = field(default_factory=lambda: {"class_path": REGULARIZERS[0], "init_args": {}})
@@ -87,6 +90,10 @@ class Architecture:
         _positive_int("time_features", self.time_features, low=0)
         if self.image_encoder not in IMAGE_ENCODERS:
             raise ConfigError(f"image_encoder must be one of {', '.join(IMAGE_ENCODERS)}, got {self.image_encoder!r}")
+        if self.keypoint_pool not in (1, 2, 4) or isinstance(self.keypoint_pool, bool):
+            raise ConfigError(f"keypoint_pool must be 1, 2 or 4, got {self.keypoint_pool!r}")
+        if self.keypoint_pool != 1 and self.image_encoder != "keypoints":
+            raise ConfigError(f"keypoint_pool needs image_encoder: keypoints, got {self.image_encoder!r}")
         if self.keypoint_norm is True and self.image_encoder != "keypoints":
             raise ConfigError(f"keypoint_norm needs image_encoder: keypoints, got {self.image_encoder!r}")
         for name in ("image_code_norm", "image_code_detached", "keypoint_norm"):

@@ -44,6 +44,8 @@ class WeakLabelNet(nn.Module):
         steps, channels = config.trajectory_shape
         z, groups = config.latent_dim, len(config.group_sizes)
         norm = {"norm": True} if config.keypoint_norm else {}
+        if config.keypoint_pool != 1:
+            norm["pool"] = config.keypoint_pool
         self.image_encoder = IMAGE_ENCODERS[config.image_encoder](config.image_code_dim, **norm)
         if config.image_code_norm:
             self.image_encoder = nn.Sequential(self.image_encoder, nn.BatchNorm1d(config.image_code_dim, affine=False))

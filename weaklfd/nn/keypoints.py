@@ -54,10 +54,13 @@ class KeypointImageEncoder(nn.Module):
             two cups' positions alone from the pouring scenes (three epochs of the augmented training set)
             stayed at chance from 2 of 6 initialisations (no cup's u was learnt at all); with it each of 6
             left chance within three epochs (0.002-0.012).
+        pool: the scene is average-pooled by this factor first (1: none).
     """
 
-    def __init__(self, code_dim: int = 4, keypoints: int = 16, hidden: int = 64, temperature: float = 0.1, norm: bool = False):
+    def __init__(self, code_dim: int = 4, keypoints: int = 16, hidden: int = 64, temperature: float = 0.1, norm: bool = False,
+                 pool: int = 1):
         super().__init__()
+        self.pool = nn.AvgPool2d(pool) if pool > 1 else nn.Identity()
         groups = (lambda c: [nn.GroupNorm(4, c)]) if norm else (lambda c: [])
         self.convs = nn.Sequential(
             nn.Conv2d(3, 16, kernel_size=5, padding=2, stride=2), *groups(16), nn.ReLU(),
@@ -70,4 +73,4 @@ class KeypointImageEncoder(nn.Module):
 
     def forward(self, image: torch.Tensor) -> torch.Tensor:
         """(B, 3, H, W) in [0, 1] -> (B, code_dim)."""
-        return self.fc(self.keypoints(self.convs(image)))
+        return self.fc(self.keypoints(self.convs(self.pool(image))))

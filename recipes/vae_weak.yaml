@@ -10,6 +10,7 @@ model:
     image_code_dim: 2  # paper 4: i holds the cube's (u, v) and no more
     image_encoder: keypoints  # paper: five stride-2 convolutions; a spatial softmax reads object positions
     keypoint_norm: true  # paper: none; group-normalised convolutions, so every initialisation finds the cube
+    keypoint_pool: 2  # paper: none; the keypoints read the scene average-pooled to 64x64, a quarter of the convolutions' cost
     image_code_detached: true  # paper: none; i is learnt from the scene loss alone: where the cube is
     decoder_width: 32  # paper 20; the other dabbing recipes 64 (docs/decisions.md: 32 measured on VAE-weak only)
     time_features: 6  # Fourier features of time into the decoder (paper: none)
@@ -32,10 +33,10 @@ model:
       init_args: {temperature: 0.02, weight: 10.0}
     - class_path: weaklfd.losses.Independence  # paper: none; the concept axes' dependence (normalised HSIC)
       init_args: {weight: 1000.0}
-    - class_path: weaklfd.losses.Transport  # paper: none; c decoded in another scene, its effort axes each from another row, dabs at its own place relative to the cube
-      init_args: {weight: 1000.0, swap_efforts: each}
+    - class_path: weaklfd.losses.Transport  # paper: none; c decoded in another scene, its effort axes each from another row, dabs at its own place relative to the cube (half the batch: rows 4)
+      init_args: {weight: 1000.0, swap_efforts: each, rows: 4}
     - class_path: weaklfd.losses.PressTransport  # paper: none; ... and presses with each effort axis' row's peak force, held time and peak time
-      init_args: {weight: 300.0, swap_efforts: each}
+      init_args: {weight: 300.0, swap_efforts: each, rows: 4}
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -9,7 +9,7 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: /tmp/s47/runs/D1_s1
+      save_dir: /tmp/s48/runs/dlever_s1
       name: vae_weak
       version: v
       prefix: ''
@@ -98,6 +98,7 @@ model:
     image_code_norm: false
     image_code_detached: true
     keypoint_norm: true
+    keypoint_pool: 2
     decoder_width: 32
     time_features: 6
     regularizer:
@@ -133,10 +134,12 @@ model:
     init_args:
       weight: 1000.0
       swap_efforts: each
+      rows: 4
   - class_path: weaklfd.losses.PressTransport
     init_args:
       weight: 300.0
       swap_efforts: each
+      rows: 4
   lr: 0.001
   betas:
   - 0.9

@@ -61,7 +61,7 @@ DEFAULTS = [p for p in ALL if p.name != "smoke.yaml" and p not in PAPER]
 # what the project's default recipes change from the paper's (docs/decisions.md): the architecture's settings,
 # the paper's loss weights, and the terms they add
 NETWORK_DEVIATIONS = {"image_code_dim", "image_encoder", "decoder_width", "time_features", "image_code_norm", "image_code_detached",
-                      "keypoint_norm"}
+                      "keypoint_norm", "keypoint_pool"}
 ADDED_TERMS = {"SceneLandmarks", "PositionAdversary", "Extremes", "Timing", "Independence", "Transport", "PressTransport", "PourTransport"}
 DATA_DEVIATIONS = {"dabbing": {"pan_rotation"}, "pouring": {"pan_rotation"}}  # the scene augmentation
 

@@ -50,6 +50,33 @@ def test_the_unswapped_decode_is_the_rows_own_code_in_another_scene(batch):
     assert torch.equal(swapped["perm"], plain["perm"]) and not torch.allclose(swapped["decoded"], plain["decoded"])
 
 
+def test_fewer_rows_decode_the_first_rows_as_the_whole_batch_does(batch):
+    module = WeakLabelModule(losses=[term("Reconstruction"), term("Transport", swap_efforts="each", rows=3),
+                                     term("PressTransport", weight=1.0, swap_efforts="each", rows=3)])
+    step = _step(module, batch)
+    whole, part = transported(step, "each"), transported(step, "each", 3)
+    assert len(part["decoded"]) == 3 and len(whole["decoded"]) == len(batch[TRAJECTORY])
+    assert torch.equal(part["perm"], whole["perm"][:3]) and torch.equal(part["donors"], whole["donors"][:3])
+    torch.testing.assert_close(part["decoded"], whole["decoded"][:3])
+    assert part["own_positions"].shape == whole["own_positions"].shape  # the donors' own features: every row
+    _, logs = module.losses["transport"](step)
+    _, press = module.losses["press_transport"](step)
+    assert "transported_each_3" in step.cache and "transported_each" in step.cache  # the test's whole-batch decode
+    total = logs["transport"] + press["press_transport"]
+    assert torch.isfinite(total)
+    total.backward()
+    assert any(float(p.grad.abs().sum()) > 0 for p in module.net.decoder.parameters() if p.grad is not None)
+    assert Transport(rows=3).spec()["init_args"] == {"weight": 1.0, "swap_efforts": "none", "rows": 3}
+    assert "rows" not in Transport().spec()["init_args"]  # every row: the recipes that never named it
+
+
+@pytest.mark.parametrize("bad", [1, 0, True, "4", 2.5])
+def test_a_bad_rows_is_refused_in_one_line(bad):
+    for cls in (Transport, PressTransport):
+        with pytest.raises(ConfigError, match=f"{cls.__name__}: rows must be an integer >= 2 or null"):
+            cls(rows=bad)
+
+
 def test_each_effort_axis_has_its_own_donor_and_its_own_feature(batch):
     module = WeakLabelModule(losses=[term("Reconstruction"), term("PressTransport", weight=1.0, swap_efforts="each")])
     step = _step(module, batch)

@@ -55,9 +55,10 @@ def fill_by_name(shapes: dict[str, list[int]]) -> dict[str, torch.Tensor]:
 AFTER_FREEZE = {"pour_transport": "tests/unit/test_pour_transport.py"}
 # settings a frozen term gained in the recipes after the freeze: computed here as they were frozen, the new form
 # tested on its own (tests/unit/test_effort_swap.py)
-FROZEN_SETTINGS = {"transport": {"swap_efforts": "none"}, "press_transport": {"swap_efforts": "none", "weight": 10.0}}
+FROZEN_SETTINGS = {"transport": {"swap_efforts": "none", "rows": None}, "press_transport": {"swap_efforts": "none", "weight": 10.0, "rows": None}}
 # network settings a recipe changed after the freeze: built here as they were frozen (the frozen weights have that shape)
-FROZEN_NETWORK = {"recipes/vae_weak.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False, "image_code_norm": True}}
+FROZEN_NETWORK = {"recipes/vae_weak.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False, "image_code_norm": True,
+                                             "keypoint_pool": 1}}
 FROZEN_NETWORK |= {f"recipes/pouring/{variant}.yaml": {"decoder_width": 64, "keypoint_norm": False, "image_code_detached": False}
                    for variant in ("vae", "vae_weak", "aae", "aae_weak", "gs", "gs_weak")}
 

@@ -282,6 +282,22 @@ def test_a_detached_image_code_learns_from_the_scene_loss_alone(detached: bool):
     assert torch.equal(out["mean"], module.net.encode(batch[IMAGE], batch[TRAJECTORY])[1])
 
 
+def test_keypoint_pool_reads_the_scene_pooled_and_needs_the_keypoint_encoder():
+    net = WeakLabelModule(network={"image_encoder": "keypoints", "keypoint_pool": 2, "image_code_dim": 2}).net
+    pool = net.image_encoder.pool
+    assert isinstance(pool, torch.nn.AvgPool2d) and pool.kernel_size == 2
+    image = torch.rand(3, 3, 128, 128)
+    assert net.image_encoder(image).shape == (3, 2)
+    maps = net.image_encoder.convs(pool(image))
+    assert maps.shape[-2:] == (16, 16)  # the keypoints read 16x16 maps
+    assert isinstance(WeakLabelModule(network={"image_encoder": "keypoints"}).net.image_encoder.pool, torch.nn.Identity)
+    for bad, message in [(3, "keypoint_pool must be 1, 2 or 4"), (True, "keypoint_pool must be 1, 2 or 4"), ("2", "keypoint_pool must be 1, 2 or 4")]:
+        with pytest.raises(ConfigError, match=message):
+            WeakLabelModule(network={"image_encoder": "keypoints", "keypoint_pool": bad})
+    with pytest.raises(ConfigError, match="keypoint_pool needs image_encoder: keypoints"):
+        WeakLabelModule(network={"keypoint_pool": 2})
+
+
 def test_keypoint_norm_puts_group_norms_in_the_keypoint_encoder_and_needs_that_encoder():
     net = WeakLabelModule(network={"image_encoder": "keypoints", "keypoint_norm": True}).net
     assert sum(isinstance(m, torch.nn.GroupNorm) for m in net.image_encoder.modules()) == 2

@@ -333,7 +333,7 @@ def _architecture(model: WeakLabelModel, losses: list[dict] | None) -> str:
         f"An image-conditioned variational autoencoder over PR2 right-arm trajectories ({steps} steps x "
         f"{channels} channels: 7 joint angles and 7 joint efforts, normalised per channel to [-1, 1]). "
         f"{ENCODER_TEXT[config.image_encoder + ('+norm' if config.keypoint_norm else '')]} maps the 128x128 RGB scene"
-        f"{f' (average-pooled to {128 // config.keypoint_pool}x{128 // config.keypoint_pool})' if getattr(config, 'keypoint_pool', 1) != 1 else ''}"
+        f"{f' (average-pooled to {128 // config.keypoint_pool}x{128 // config.keypoint_pool})' if config.keypoint_pool != 1 else ''}"
         f" to a code i (|i| = {config.image_code_dim}"
         f"{', standardised with its training statistics' if config.image_code_norm else ''}"
         f"{', learnt from the scene loss alone' if config.image_code_detached else ''}); "

@@ -206,7 +206,7 @@ class GeneratedTrajectories:
 
     def judged_points(self) -> JudgedPoints:
         """Where the heuristics judge each trajectory's spatial label, as :func:`~weaklfd.plots.plot_trajectories`
-        marks it: dabbing's dab (the tool's lowest point); pouring's pour point (the tool at its largest tilt)
+        marks it: dabbing's dab (the tool's lowest point); pouring's pour point (the tool in its held tilt)
         dropped to the cups' rim height, the height at which :func:`~weaklfd.metrics.heuristics.cup_class`
         compares it with the cups, with the tool itself above it. The objects are the segmented centres the
         heuristics compare with."""
@@ -218,10 +218,10 @@ class GeneratedTrajectories:
         if self.task == "dabbing":
             return JudgedPoints(h.dab_pixels(q, labeler.arm, camera).numpy(), "dab point (the tool's lowest point)", objects=objects)
         pose, tilt = h.pour_pose(q, labeler.arm)
-        tool = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3]  # (N, 3) the tool at the pour
+        tool = pose[torch.arange(len(pose)), h.held_pour(tilt, labeler.thresholds.hold_steps)[1], :3, 3]  # (N, 3) the tool in the pour
         rim = tool.clone()
         rim[:, 2] = labeler.rim_z
-        return JudgedPoints(camera.project(rim)[0].numpy(), f"pour point (largest tilt), at the rim height {labeler.rim_z:g} m",
+        return JudgedPoints(camera.project(rim)[0].numpy(), f"pour point (held tilt), at the rim height {labeler.rim_z:g} m",
                             tool_points=camera.project(tool)[0].numpy(), objects=objects)
 
     def figure(self):

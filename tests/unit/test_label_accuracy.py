@@ -195,6 +195,24 @@ def test_labeler_agrees_with_pouring_ground_truth(pouring_demos):
         labeler.landmark_error(pouring_demos["positions"], pouring_demos["object_px"])
 
 
+def test_a_one_step_tilt_is_not_a_pour(pouring_demos):
+    """The pouring heuristics read the tilt the container holds, so a trajectory tipped over for a step or a few
+    (fewer than ``hold_steps``) is judged by its pour, and one whose pour is such a spike pours nothing."""
+    from weaklfd.metrics.heuristics import PouringThresholds
+
+    labeler, _ = _agreement("pouring", pouring_demos, POURING)
+    q, tau, px = pouring_demos["positions"][:8], pouring_demos["efforts"][:8], pouring_demos["object_px"][:8]
+    judged = labeler(q, tau, px)
+    tipped = q.clone()
+    tipped[:, :PouringThresholds.hold_steps - 1, 6] += 2.5  # tipped over at the start, for fewer steps than a pour
+    assert torch.equal(labeler(tipped, tau, px), judged)
+    amount = labeler.schema.group_index("amount")
+    still = q[:, :1].expand(-1, q.shape[1], -1).clone()  # never tilts: the held container stays upright
+    spiked = still.clone()
+    spiked[:, 100, 6] += 2.5  # one step tipped past 90 degrees
+    assert bool((labeler(spiked, tau, px)[:, amount] == 1).all())  # partially: the spike is no full pour
+
+
 def test_labeler_rejects_wrong_thresholds():
     from weaklfd.metrics.heuristics import PouringThresholds
 

@@ -67,14 +67,15 @@ def test_it_is_for_pouring_and_its_spec_rebuilds_it():
 
 
 def test_the_manner_is_what_the_side_and_amount_heuristics_read(dataset_dir):
-    from weaklfd.metrics.heuristics import pour_pose, side_class
+    from weaklfd.metrics.heuristics import held_pour, pour_pose, side_class
 
     rows = load_local(dataset_dir, "pouring", split="train").with_format("numpy")[:8]
     q = torch.from_numpy(rows["joint_positions"]).float()
     arm = PR2Arm(dtype=torch.float32)
     manner = pour_manner(q, arm)
     _, tilt = pour_pose(q, arm)
-    torch.testing.assert_close(manner[:, 0], tilt.amax(dim=1), atol=2e-3, rtol=0)
+    torch.testing.assert_close(manner[:, 0], held_pour(tilt)[0], atol=2e-3, rtol=0)
+    assert bool((tilt.amax(dim=1) - manner[:, 0] < 0.2).all())  # a demonstration holds its pour near its peak
     assert torch.equal((manner[:, 1] > manner[:, 2]).long(), side_class(q, arm))
     torch.testing.assert_close(manner[:, 1:].norm(dim=-1), torch.ones(8))
 
@@ -107,5 +108,45 @@ def test_a_swapped_manner_is_scored_against_the_donors(dataset_dir):
 @pytest.mark.parametrize("kwargs, message", [({"swap_manner": "together"}, "swap_manner must be one of none, each"),
                                              ({"manner_weight": -1.0}, "manner_weight must be a number >= 0")])
 def test_bad_manner_settings_are_one_config_error(kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        PourTransport(**kwargs)
+
+
+def test_a_one_step_tilt_is_not_the_pour_the_terms_read(dataset_dir):
+    """A decoder that tips the container at the first step cannot pass that step off as the pour: the manner and
+    the pour point are read in the held tilt, and the upright score sees the tipped start."""
+    from weaklfd.losses.transport import held_tilt_at_ends
+
+    rows = load_local(dataset_dir, "pouring", split="train").with_format("numpy")[:4]
+    q = torch.from_numpy(rows["joint_positions"]).float()
+    arm, camera = PR2Arm(dtype=torch.float32), Kinect2Camera()
+    tipped = q.clone()
+    tipped[:, 0, 6] += 2.5  # the first step's wrist roll tips the container over
+    torch.testing.assert_close(pour_manner(tipped, arm), pour_manner(q, arm))
+    torch.testing.assert_close(pour_landmarks(tipped, arm, camera, 0.80), pour_landmarks(q, arm, camera, 0.80))
+    assert float(held_tilt_at_ends(q, arm, 10)) < 1e-3 < 1.0 < float(held_tilt_at_ends(tipped, arm, 10))
+
+
+def test_the_upright_score_trains_the_decoder_and_is_in_the_spec(dataset_dir):
+    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
+    dm.setup("fit")
+    batch = next(iter(dm.train_dataloader()))
+    torch.manual_seed(0)
+    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
+        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, upright_weight=10.0, upright_steps=5)])
+    loss, logs, _ = module._losses(batch, "train")
+    assert float(logs["train/pour_upright"].detach()) > 0
+    loss.backward()
+    assert any(float(p.grad.abs().sum()) > 0 for p in module.net.decoder.parameters() if p.grad is not None)
+    spec = PourTransport(weight=1.0, upright_weight=10.0, upright_steps=5).spec()
+    assert spec["init_args"] == {"weight": 1.0, "rim_z": 0.8, "upright_weight": 10.0, "upright_steps": 5}
+
+
+@pytest.mark.parametrize("kwargs, message", [({"upright_weight": -1.0}, "upright_weight must be a number >= 0"),
+                                             ({"upright_weight": "1"}, "upright_weight must be a number >= 0"),
+                                             ({"upright_steps": 0}, "upright_steps must be an integer from 1 to 60"),
+                                             ({"upright_steps": 2.5}, "upright_steps must be an integer from 1 to 60"),
+                                             ({"upright_steps": True}, "upright_steps must be an integer from 1 to 60")])
+def test_bad_upright_settings_are_one_config_error(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         PourTransport(**kwargs)

@@ -295,30 +295,49 @@ class PourTransport(LossTerm):
     as the heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`): the largest tilt (rad) against the amount
     donor's, the gripper's direction in the table plane against the side donor's, squared errors summed.
 
+    The pour point and the manner are read at the transported trajectory's largest tilt, wherever it falls; a
+    decoder may place it at the first step, outside the carry (measured: a model trained without ``upright_weight``
+    starts every transported and generated pour already tilted to the target's angle, and pours far less in the
+    pour itself). ``upright_weight`` scores the held container's tilt over the first and last ``upright_steps``
+    steps, where every demonstration holds it upright (it carries and returns it): ``1 - cos(tilt)`` summed over
+    those steps, averaged over the rows.
+
     Args:
         weight: the term's weight.
         rim_z: the cups' rim height (m, base_link), onto which the pour point is dropped (the simulator's 0.80).
         swap_manner: ``none`` or ``each``.
         manner_weight: the manner error's weight (0: not scored).
+        upright_weight: the weight of the tilt at the start and the end (0: not scored).
+        upright_steps: how many steps at each end are scored.
     """
 
     name = "pour_transport"
     summary = "pour transported to another scene"
     tasks = ("pouring",)
 
-    def __init__(self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0):
+    def __init__(
+        self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0,
+        upright_weight: float = 0.0, upright_steps: int = 10,
+    ):
         super().__init__(weight)
         if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
             raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
         _swap("PourTransport", swap_manner, "swap_manner")
         if isinstance(manner_weight, bool) or not isinstance(manner_weight, (int, float)) or not manner_weight >= 0:
             raise ConfigError(f"PourTransport: manner_weight must be a number >= 0, got {manner_weight!r}")
+        if isinstance(upright_weight, bool) or not isinstance(upright_weight, (int, float)) or not upright_weight >= 0:
+            raise ConfigError(f"PourTransport: upright_weight must be a number >= 0, got {upright_weight!r}")
+        if isinstance(upright_steps, bool) or not isinstance(upright_steps, int) or not 1 <= upright_steps <= 60:
+            raise ConfigError(f"PourTransport: upright_steps must be an integer from 1 to 60, got {upright_steps!r}")
         self.rim_z, self.swap_manner, self.manner_weight = float(rim_z), swap_manner, float(manner_weight)
+        self.upright_weight, self.upright_steps = float(upright_weight), upright_steps
 
     def init_args(self) -> dict:
         out = {"weight": self.weight, "rim_z": self.rim_z}
         if self.swap_manner != "none" or self.manner_weight:
             out.update(swap_manner=self.swap_manner, manner_weight=self.manner_weight)
+        if self.upright_weight:
+            out.update(upright_weight=self.upright_weight, upright_steps=self.upright_steps)
         return out
 
     def setup(self, net) -> None:
@@ -356,4 +375,16 @@ class PourTransport(LossTerm):
             manner = (self._manner(t["positions"]) - target).pow(2).sum(-1).mean()
             parts.append(self.manner_weight * manner)
             logs["pour_manner"] = manner
+        if self.upright_weight:
+            upright = held_tilt_at_ends(t["positions"], self._geometry[0], self.upright_steps)
+            parts.append(self.upright_weight * upright)
+            logs["pour_upright"] = upright
         return parts, logs
+
+
+def held_tilt_at_ends(positions: torch.Tensor, arm, steps: int) -> torch.Tensor:
+    """(B, T, 7) joint positions (rad) -> the held container's ``1 - cos(tilt)`` (0 upright, 2 upside down) summed
+    over the first and the last ``steps`` steps, averaged over the rows; differentiable in the positions."""
+    ends = torch.cat([positions[:, :steps], positions[:, -steps:]], dim=1)
+    up = arm.tool_pose(ends)[..., 2, 2]  # (B, 2 steps): the container axis' (tool z) vertical component
+    return (1.0 - up).sum(dim=1).mean()

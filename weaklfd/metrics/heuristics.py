@@ -53,11 +53,41 @@ class DabbingThresholds:
 class PouringThresholds:
     """Thresholds of our pouring heuristics (the paper gives none).
 
+    Every pouring heuristic reads the pour where the container is held tilted, not at a single step: at the
+    largest tilt held for ``hold_steps`` consecutive steps (:func:`held_pour`). Every demonstration holds its pour
+    15 steps or more; a decoder can tip the container for one step (measured: a model trained on the largest tilt
+    alone started every generated pour at its target angle and poured far less in the pour itself).
+
     Args:
         full_tilt_rad: fully when the held container tilts more than this from upright.
+        hold_steps: the consecutive steps a tilt must be held to be the pour.
     """
 
     full_tilt_rad: float = 1.5708
+    hold_steps: int = 10
+
+
+def held_stretch(tilt: torch.Tensor, steps: int = PouringThresholds.hold_steps) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T) tilt -> the pour's stretch, the ``steps`` consecutive steps whose least tilt is largest: (B,) long its
+    least tilted step and (B,) long its most tilted step."""
+    steps = max(1, min(int(steps), tilt.shape[1]))
+    windows = tilt.unfold(1, steps, 1)  # (B, T - steps + 1, steps)
+    start = windows.amin(dim=-1).argmax(dim=1)
+    stretch = windows[torch.arange(len(tilt)), start]  # (B, steps)
+    return start + stretch.argmin(dim=-1), start + stretch.argmax(dim=-1)
+
+
+def held_pour(tilt: torch.Tensor, steps: int = PouringThresholds.hold_steps) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T) tilt -> (B,) the largest tilt held for ``steps`` consecutive steps (the least tilt of
+    :func:`held_stretch`) and (B,) long the step the pour is read at: the stretch's most tilted step.
+
+    Example:
+        >>> tilt = torch.tensor([[2.0, 0.0, 0.0, 1.0, 1.2, 1.1, 0.0]])  # a one-step spike, then a pour held 3 steps
+        >>> held_pour(tilt, 3)
+        (tensor([1.]), tensor([4]))
+    """
+    weakest, peak = held_stretch(tilt, steps)
+    return tilt.gather(1, weakest[:, None])[:, 0], peak
 
 
 def heuristic_geometry(metadata: dict) -> dict:
@@ -137,31 +167,32 @@ def pour_pose(positions: torch.Tensor, arm: PR2Arm) -> tuple[torch.Tensor, torch
 def amount_class(positions: torch.Tensor, arm: PR2Arm, th: PouringThresholds = PouringThresholds()) -> torch.Tensor:
     """(B, T, 7) joint positions -> (B,) 0 = fully, 1 = partially."""
     _, tilt = pour_pose(positions, arm)
-    return (tilt.amax(dim=1) <= th.full_tilt_rad).long()
+    return (held_pour(tilt, th.hold_steps)[0] <= th.full_tilt_rad).long()
 
 
-def side_class(positions: torch.Tensor, arm: PR2Arm) -> torch.Tensor:
+def side_class(positions: torch.Tensor, arm: PR2Arm, th: PouringThresholds = PouringThresholds()) -> torch.Tensor:
     """(B, T, 7) -> (B,) 0 = behind (gripper across the table, tilting towards the robot), 1 = sideways.
 
-    At the moment of maximal tilt the gripper (tool x axis) points along base_link y when pouring
+    In the pour (:func:`held_pour`) the gripper (tool x axis) points along base_link y when pouring
     from behind the cup and along x when pouring from its side.
     """
     pose, tilt = pour_pose(positions, arm)
-    at = tilt.argmax(dim=1)
+    at = held_pour(tilt, th.hold_steps)[1]
     gripper = pose[torch.arange(len(pose)), at, :3, 0]  # (B, 3)
     return (gripper[:, 0].abs() > gripper[:, 1].abs()).long()
 
 
 def cup_class(
-    positions: torch.Tensor, cups_uv: torch.Tensor, arm: PR2Arm, camera: Kinect2Camera, rim_z: float
+    positions: torch.Tensor, cups_uv: torch.Tensor, arm: PR2Arm, camera: Kinect2Camera, rim_z: float,
+    th: PouringThresholds = PouringThresholds(),
 ) -> torch.Tensor:
     """(B, T, 7) joint positions and (B, 2, 2) red and blue cup pixels -> (B,) 0 = red cup, 1 = blue.
 
-    The pour point (tool at maximal tilt) is dropped onto the cups' rim height, projected, and
+    The pour point (the tool in the pour, :func:`held_pour`) is dropped onto the cups' rim height, projected, and
     compared with the segmented cup centres: the nearer cup is the target.
     """
     pose, tilt = pour_pose(positions, arm)
-    at = tilt.argmax(dim=1)
+    at = held_pour(tilt, th.hold_steps)[1]
     point = pose[torch.arange(len(pose)), at, :3, 3].clone()  # (B, 3)
     point[:, 2] = rim_z
     uv = camera.project(point)[0][:, None, :]  # (B, 1, 2)

@@ -144,8 +144,8 @@ class HeuristicLabeler:
             }
         else:
             classes = {
-                "cup": h.cup_class(q, obj, self.arm, self.camera, self.rim_z),
-                "side": h.side_class(q, self.arm),
+                "cup": h.cup_class(q, obj, self.arm, self.camera, self.rim_z, th),
+                "side": h.side_class(q, self.arm, th),
                 "amount": h.amount_class(q, self.arm, th),
             }
         return torch.stack([classes[g.name] for g in self.schema.groups], dim=1).to(device)  # (B, G)

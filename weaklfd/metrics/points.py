@@ -16,13 +16,13 @@ SPATIAL = "spatial"  # the modality of the groups judged against a landmark
 
 def spatial_points(labeler, positions: torch.Tensor) -> torch.Tensor:
     """(B, T, 7) rad -> (B, 2) px: the trajectory's spatial point (dabbing: the dab, the tool's
-    lowest point; pouring: the pour point dropped to the rim height)."""
+    lowest point; pouring: the pour point, :func:`~weaklfd.metrics.heuristics.held_pour`, dropped to the rim height)."""
     q = positions.detach().cpu().double()
     cam = labeler.camera
     if labeler.schema.task == "dabbing":
         return h.dab_pixels(q, labeler.arm, cam)
     pose, tilt = h.pour_pose(q, labeler.arm)
-    point = pose[torch.arange(len(pose)), tilt.argmax(dim=1), :3, 3].clone()
+    point = pose[torch.arange(len(pose)), h.held_pour(tilt, labeler.thresholds.hold_steps)[1], :3, 3].clone()
     point[:, 2] = labeler.rim_z
     return cam.project(point)[0]
 

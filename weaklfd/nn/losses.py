@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import torch
 
+from weaklfd.metrics.heuristics import held_pour, held_stretch
+
 
 def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
     """Squared error of (B, 2 * O) predicted object positions against (B, O, 2) segmented ones,
@@ -72,14 +74,18 @@ def dab_landmarks(positions: torch.Tensor, arm, camera, search=None) -> torch.Te
     return (uv / size * 2 - 1).to(positions.dtype)
 
 
+def _tilts(positions: torch.Tensor, arm) -> torch.Tensor:
+    """(B, T, 7) joint positions (rad) -> (B, T) the held container's tilt from upright (rad), without gradient."""
+    return torch.arccos(arm.tool_pose(positions.detach())[..., 2, 2].clamp(-1.0, 1.0))
+
+
 def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=None) -> torch.Tensor:
-    """(B, T, 7) joint positions (rad) -> (B, 2) the pour point, as the cup heuristic finds it (the tool at the
-    container's largest tilt, dropped onto the rim height ``rim_z``), in the image in the landmarks' units
-    ([-1, 1]); differentiable in the positions of that step (found without gradient). Arguments as
-    :func:`dab_landmarks`'s."""
+    """(B, T, 7) joint positions (rad) -> (B, 2) the pour point, as the cup heuristic finds it (the tool in the
+    pour, :func:`~weaklfd.metrics.heuristics.held_pour`, dropped onto the rim height ``rim_z``), in the image in the
+    landmarks' units ([-1, 1]); differentiable in the positions of that step (found without gradient). Arguments
+    as :func:`dab_landmarks`'s."""
     with torch.no_grad():
-        up = (search or arm).tool_pose(positions.detach())[..., :3, 2]  # (B, T, 3) the container's axis
-        at = up[..., 2].argmin(dim=1)  # the largest tilt from upright
+        at = held_pour(_tilts(positions, search or arm))[1]
     point = arm.tool_position(positions[torch.arange(len(positions)), at])
     point = torch.cat([point[:, :2], torch.full_like(point[:, 2:], rim_z)], dim=1)
     uv, _ = camera.project(point)
@@ -88,14 +94,16 @@ def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=No
 
 
 def pour_manner(positions: torch.Tensor, arm, search=None) -> torch.Tensor:
-    """(B, T, 7) joint positions (rad) -> (B, 3) what the side and amount heuristics read at the container's
-    largest tilt: the tilt (rad) and the gripper's (tool x axis) |x| and |y| in base_link, as a unit vector in the
-    table plane; differentiable in the positions of that step (found without gradient). Arguments as
+    """(B, T, 7) joint positions (rad) -> (B, 3) what the side and amount heuristics read in the pour
+    (:func:`~weaklfd.metrics.heuristics.held_pour`): the held tilt (rad; the tilt at the least tilted step of the
+    held stretch) and the gripper's (tool x axis) |x| and |y| in base_link at the pour's step, as a unit vector in
+    the table plane; differentiable in the positions of those steps (found without gradient). Arguments as
     :func:`dab_landmarks`'s."""
     with torch.no_grad():
-        at = (search or arm).tool_pose(positions.detach())[..., 2, 2].argmin(dim=1)  # the largest tilt from upright
-    pose = arm.tool_pose(positions[torch.arange(len(positions)), at])  # (B, 4, 4)
-    tilt = torch.arccos(pose[:, 2, 2].clamp(-1.0 + 1e-6, 1.0 - 1e-6))
+        weakest, at = held_stretch(_tilts(positions, search or arm))
+    rows = torch.arange(len(positions))
+    tilt = torch.arccos(arm.tool_pose(positions[rows, weakest])[:, 2, 2].clamp(-1.0 + 1e-6, 1.0 - 1e-6))
+    pose = arm.tool_pose(positions[rows, at])  # (B, 4, 4)
     gripper = pose[:, :2, 0].abs()
     gripper = gripper / gripper.norm(dim=-1, keepdim=True).clamp(min=1e-6)
     return torch.cat([tilt[:, None], gripper], dim=-1).to(positions.dtype)

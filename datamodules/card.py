@@ -315,7 +315,7 @@ the path and of the press direction and a tremor of force and tilt; `weaklfd dat
 clean` gives tidy demonstrators whose factors stay far from the thresholds. The weak label is always
 the demonstrator's intent, so on realistic data the heuristics disagree with it now and then (seed 0:
 dabbing lateral 100%, depth 98.7%, force 92.7%, duration 97.3%, speed 94.7%; pouring cup 100%, side
-100%, amount 97.9% agreement; clean: 100% for every group).
+100%, amount 97.2% agreement; clean: 100% for every group).
 
 The image is the 640x480 Kinect2 frame cropped to its centred 480x480 square and resized to 128x128:
 square pixels, fx = fy = 157.16 px, cx = cy = 63.5 (see `robot.json`). Effort magnitudes follow this

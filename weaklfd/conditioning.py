@@ -434,6 +434,8 @@ def draws_note(summary: dict, sampler: bool = False) -> str:
 
 SAMPLERS = ("paper", "conditional", "product", "marginal", "mixture")  # how a composition of labels is sampled; mixture: weaklfd.label_mixtures
 DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "paper" is Algorithm 2
+TASK_SAMPLERS = {"pouring": "mixture"}  # a task's own default, where it is not DEFAULT_SAMPLER (docs/decisions.md, the sampler row):
+# pouring sideways is two motions (beside the cup on its left or on its right), which one Gaussian per label averages
 DEFAULT_EMPHASIS = 1.25  # measured (docs/decisions.md, the emphasis row); the paper's sampling is 1
 EMPHASIS_MODALITIES = ("effort", "manner")  # the groups a model's emphasis pushes: the how of a demonstration (dabbing's force, duration
 # and speed; pouring's side and amount), never where (docs/decisions.md, the emphasis row)
@@ -500,14 +502,27 @@ def check_emphasis(emphasis, flag: str = "emphasis") -> float:
     return DEFAULT_EMPHASIS if emphasis is None else check_spread(emphasis, flag)
 
 
-def resolve_sampler(sampler: str | None, flag: str = "sampler") -> str:
-    """``sampler``, or :data:`DEFAULT_SAMPLER` for None; SamplerError naming ``flag`` otherwise.
+def default_sampler(task: str, has_demo_codes: bool = True) -> str:
+    """The sampler a model of ``task`` draws with when none is named: :data:`TASK_SAMPLERS`' or
+    :data:`DEFAULT_SAMPLER`, which is also a ``mixture`` task's for a model that keeps no demonstration codes.
 
     Example:
-        >>> resolve_sampler(None), resolve_sampler("paper")
-        ('marginal', 'paper')
+        >>> default_sampler("dabbing"), default_sampler("pouring"), default_sampler("pouring", has_demo_codes=False)
+        ('marginal', 'mixture', 'marginal')
     """
-    sampler = DEFAULT_SAMPLER if sampler is None else sampler
+    sampler = TASK_SAMPLERS.get(task, DEFAULT_SAMPLER)
+    return DEFAULT_SAMPLER if sampler == "mixture" and not has_demo_codes else sampler
+
+
+def resolve_sampler(sampler: str | None, flag: str = "sampler", task: str | None = None) -> str:
+    """``sampler``, or the default for None (``task``'s, :func:`default_sampler`; :data:`DEFAULT_SAMPLER` without
+    one); SamplerError naming ``flag`` otherwise.
+
+    Example:
+        >>> resolve_sampler(None), resolve_sampler("paper"), resolve_sampler(None, task="pouring")
+        ('marginal', 'paper', 'mixture')
+    """
+    sampler = (DEFAULT_SAMPLER if task is None else default_sampler(task)) if sampler is None else sampler
     if sampler not in SAMPLERS:
         raise SamplerError(f"{flag} must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
     return sampler

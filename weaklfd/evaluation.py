@@ -165,11 +165,11 @@ def single_label_scores(
 
 @torch.no_grad()
 def composition_scores(
-    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str = DEFAULT_SAMPLER,
+    module, labeler, scenes: list[Scene], num: int, seed: int, progress: Progress | None = None, sampler: str | None = None,
     spatial: bool = False, **draws,
 ) -> dict:
     """{"w1 w2 w3": {acc_mean, acc_std, acc_per_scene}}: the share of trajectories generated from a
-    composition (``sampler``; ``paper`` is Algorithm 2) whose composed heuristic labels all match it. With
+    composition (``sampler``, None: the model's default; ``paper`` is Algorithm 2) whose composed heuristic labels all match it. With
     ``spatial``, the compositions of a spatial label with them ("left hard long fast",
     :func:`~weaklfd.metrics.agreement.compositions`)."""
     schema = module.schema
@@ -414,9 +414,12 @@ def evaluate_model(
     simulated = is_simulated(data, schema.task)
     if on_start:
         on_start(work_units(schema, len(scenes), num, samplers, workspace=simulated))
+    default = module.default_sampler
     single = single_label_scores(module, labeler, scenes, num, seed, progress, **draws)
-    # single labels drawn by a sampler other than Algorithm 1 (the Gaussian samplers all draw one label so)
-    single_by_sampler = {"mixture": single_label_scores(module, labeler, scenes, num, seed, progress, sampler="mixture", **draws)} if "mixture" in samplers else {}
+    # single labels drawn the other way: around a demonstration's code (mixture) or from the label's Gaussian (Algorithm 1,
+    # which every Gaussian sampler draws one label by), whichever is not the default
+    other = DEFAULT_SAMPLER if default == "mixture" else "mixture"
+    single_by_sampler = {other: single_label_scores(module, labeler, scenes, num, seed, progress, sampler=other, **draws)} if other in samplers else {}
     by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in samplers}
     spatial = composition_scores(module, labeler, scenes, num, seed, progress, spatial=True, **draws)
     workspace = None
@@ -447,8 +450,8 @@ def evaluate_model(
         "environment": environment(),  # of this evaluation (in a reproduce study, the machine that trained it too)
         "single": single,
         "single_by_sampler": single_by_sampler,
-        "composition": by_sampler[DEFAULT_SAMPLER],
-        "sampler": DEFAULT_SAMPLER,
+        "composition": by_sampler[default],
+        "sampler": default,
         "completes_how_groups": DEFAULT_COMPLETE,  # unspecified effort / manner groups drawn as one of their labels
         "composition_by_sampler": by_sampler,
         "composition_groups": list(COMPOSED_GROUPS[schema.task]),

@@ -494,10 +494,17 @@ def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> lis
                      f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the how labels "
                      "only: force, duration, speed; pouring's side and amount) unless given `--spread` / `--emphasis`.")
     if metrics.get("completes_how_groups"):
-        items.append("**Unspecified how labels.** With the default `marginal` sampler each draw gives every how group "
-                     "(force, duration, speed; pouring's side and amount) "
-                     "a specification leaves out one of its labels (as often as the training demonstrations carry it); "
-                     "`--sampler paper` draws the paper's Algorithms 1 and 2 as they are.")
+        if metrics.get("sampler") == "mixture":
+            items.append("**Drawn around demonstrations.** The default `mixture` sampler draws each label around one of "
+                         "its training demonstrations' codes, and a composition around a tuple of demonstrations that agree "
+                         "on the specified axes (pouring sideways is two motions, beside the cup on its left or on its "
+                         "right, which one Gaussian per label averages); `--sampler marginal` draws from the labels' "
+                         "Gaussians, `--sampler paper` the paper's Algorithms 1 and 2 as they are.")
+        else:
+            items.append("**Unspecified how labels.** With the default `marginal` sampler each draw gives every how group "
+                         "(force, duration, speed; pouring's side and amount) "
+                         "a specification leaves out one of its labels (as often as the training demonstrations carry it); "
+                         "`--sampler paper` draws the paper's Algorithms 1 and 2 as they are.")
     failed = [f"{label} ({_mean_std(e)})" for label, e in _section(metrics, "single").items()
               if isinstance(e, dict) and _number(e.get("acc_mean")) is not None and e["acc_mean"] < WEAK_ACCURACY]
     if failed:

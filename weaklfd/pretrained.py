@@ -233,7 +233,7 @@ class WeakLabelModel(
                 concept axis away from its group's other labels: 1 the paper's sampling, 1.5 half as far again;
                 None: :data:`weaklfd.conditioning.DEFAULT_EMPHASIS`. No other group is pushed.
         """
-        sampler = resolve_sampler(sampler)
+        sampler = self.net.default_sampler if sampler is None else resolve_sampler(sampler)
         spread = check_spread(spread)
         emphasis = check_emphasis(emphasis)
         num = check_count(num, "num", MAX_GENERATE)

@@ -117,7 +117,7 @@ def pool_runs(metrics: list[dict], reference: dict | None = None) -> dict:
             if not all(sampler in m["composition_by_sampler"] for m in metrics):  # mixture: runs saved without codes
                 continue
             by_sampler[sampler] = _pool_entries([m["composition_by_sampler"][sampler] for m in metrics], combo_shares)
-    single_by_sampler = {  # single labels drawn by the mixture sampler, where every run has them
+    single_by_sampler = {  # single labels drawn by the sampler that is not the default, where every run has them
         sampler: _pool_entries([m["single_by_sampler"][sampler] for m in metrics], label_shares)
         for sampler in metrics[0].get("single_by_sampler") or {}
         if all(sampler in (m.get("single_by_sampler") or {}) for m in metrics)
@@ -143,6 +143,7 @@ def pool_runs(metrics: list[dict], reference: dict | None = None) -> dict:
     return {
         "runs": len(metrics),
         "seeds": [m.get("train_seed") for m in metrics],
+        "sampler": metrics[0].get("sampler"),  # the runs' default sampler ("single" and "composition" are drawn by it)
         "single": single,
         "composition": composition,
         "composition_by_sampler": by_sampler,
@@ -459,12 +460,15 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
                 cells.append(f"{np.mean(accs):.2f} ({min(accs):.2f})" if accs else "-")
             lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
     if any(p.get("single_by_sampler") for p in variants.values()):
+        default = next(iter(variants.values())).get("sampler") or "marginal"
+        other = "marginal" if default == "mixture" else "mixture"
+        name = lambda s: "Algorithm 1" if s != "mixture" else "mixture"  # noqa: E731 every Gaussian sampler draws one label by Algorithm 1
         lines += ["", "### Single labels by sampler: mean (min) over the labels", "",
                   "Algorithm 1 draws every axis from the label's Gaussian; `mixture` draws around a demonstration of the label.", "",
-                  "| Model | Algorithm 1 | mixture |", "|---|---|---|"]
+                  f"| Model | {name(default)} (the default) | {name(other)} |", "|---|---|---|"]
         for v, p in variants.items():
             cells = []
-            for entries in (p["single"], (p.get("single_by_sampler") or {}).get("mixture", {})):
+            for entries in (p["single"], (p.get("single_by_sampler") or {}).get(other, {})):
                 accs = [e["acc_mean"] for e in entries.values()]
                 cells.append(f"{np.mean(accs):.2f} ({min(accs):.2f})" if accs else "-")
             lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")

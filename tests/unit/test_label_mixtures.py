@@ -139,3 +139,22 @@ def test_a_wider_other_bandwidth_lets_each_label_decide_its_own_axis():
     assert wide.effective_tuples({0: 1, 1: 0}) > 3.9  # every tuple agrees well enough now
     for centre in centres:  # axis 0 from the group-0 demonstration (+1), axis 1 from the group-1 one (-1)
         assert float(centre[0]) == pytest.approx(1.0, abs=1e-3) and float(centre[1]) == pytest.approx(-1.0, abs=1e-3)
+
+
+def test_pouring_draws_with_the_mixture_unless_the_model_keeps_no_codes():
+    """Pouring's default sampler is the mixture (one Gaussian per label averages the two sideways motions); a model
+    without demonstration codes falls back to `marginal`, and dabbing keeps `marginal`."""
+    from weaklfd.module import WeakLabelModule
+
+    net = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2]).net
+    net.gauss_counts.fill_(1.0)  # as if fitted, to reach the sampler
+    image, spec = torch.rand(3, 128, 128), {0: 1, 1: 1, 2: 0}
+    assert net.default_sampler == "marginal"  # no codes yet
+    torch.testing.assert_close(net.generate(image, spec, n=3)["c"], net.generate(image, spec, n=3, sampler="marginal")["c"])
+    codes, labels = torch.randn(8, 8), torch.stack([torch.arange(8) % 2, (torch.arange(8) // 2) % 2, (torch.arange(8) // 4) % 2], 1)
+    net.set_demo_codes(codes, labels)
+    assert net.default_sampler == "mixture"
+    drawn = net.generate(image, spec, n=3)["c"]
+    torch.testing.assert_close(drawn, net.generate(image, spec, n=3, sampler="mixture")["c"])
+    assert not torch.allclose(drawn, net.generate(image, spec, n=3, sampler="marginal")["c"])
+    assert WeakLabelModule().net.default_sampler == "marginal"

@@ -42,20 +42,21 @@ def print_tables(result: dict, console: Console) -> None:
     from weaklfd.conditioning import draws_note
 
     at = draws_note(result)
-    table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each{at}")
+    by = f", {result['sampler']} sampler" if result.get("sampler") else ""
+    table = Table(title=f"{result['task']}: single labels, {result['num']} samples x {result['scenes']} test scenes each{by}{at}")
     table.add_column("label")
     table.add_column("accuracy (mean)", justify="right")
     table.add_column("std over scenes", justify="right")
     table.add_column("MAE misclassified (norm. px)", justify="right")
     table.add_column("demonstrators", justify="right")
     table.add_column("ratio", justify="right")
-    mixture = (result.get("single_by_sampler") or {}).get("mixture", {})
-    if mixture:
-        table.add_column("mixture sampler", justify="right")
+    others = result.get("single_by_sampler") or {}  # the labels drawn by the sampler that is not the default
+    for name in others:
+        table.add_column(f"{name} sampler", justify="right")
     for label, r in result["single"].items():
         mae = r["mae"]
         cells = [label, f"{r['acc_mean']:.3f}", f"{r['acc_std']:.3f}", "-" if mae is None else f"{mae:.3f}", *_reference_cells(r)]
-        table.add_row(*cells, *([f"{mixture[label]['acc_mean']:.3f}"] if mixture else []))
+        table.add_row(*cells, *(f"{o[label]['acc_mean']:.3f}" for o in others.values()))
     console.print(table)
     comp = Table(title=f"compositions ({' '.join(result['composition_groups'])}): all composed heuristic labels match")
     comp.add_column(" ".join(result["composition_groups"]))

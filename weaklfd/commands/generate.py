@@ -22,7 +22,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="generated", help="output folder (default generated/)")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the latent draws, 0 .. 2**32-1")
     p.add_argument("--sampler", default=None, help="how a composition of labels is sampled: paper (Algorithm 2), "
-                   "conditional, product, marginal or mixture (default: the project's measured choice, marginal)")
+                   "conditional, product, marginal or mixture (default: the project's measured choice for the task: "
+                   "marginal for dabbing, mixture for pouring)")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the label's typical trajectories only (one per combination of the how labels left out)")
     p.add_argument("--emphasis", default=None, help="how far each specified effort label (force, duration, speed) is pushed along its concept axis away from the group's other labels: 1 the paper's sampling, 1.25 (default, measured) a quarter as far again; no other group is pushed")

@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    COMPLETED_MODALITIES, DEFAULT_COMPLETE, DEFAULT_EMPHASIS, DEFAULT_SAMPLER, SAMPLERS, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    COMPLETED_MODALITIES, DEFAULT_COMPLETE, DEFAULT_EMPHASIS, SAMPLERS, default_sampler, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
     sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
@@ -155,6 +155,12 @@ class WeakLabelNet(nn.Module):
         return LabelMixtures(self.demo_codes, self.demo_labels, self.config.group_sizes, self.config.group_axes)
 
     @property
+    def default_sampler(self) -> str:
+        """The sampler :meth:`generate` draws with when none is named (:func:`~weaklfd.conditioning.default_sampler`:
+        the task's, ``marginal`` for a model that keeps no demonstration codes)."""
+        return default_sampler(self.schema.task, self.has_demo_codes)
+
+    @property
     def has_demo_codes(self) -> bool:
         return len(self.demo_codes) > 0
 
@@ -209,7 +215,7 @@ class WeakLabelNet(nn.Module):
 
     @torch.no_grad()
     def generate(
-        self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str = DEFAULT_SAMPLER,
+        self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str | None = None,
         spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS, complete: bool = DEFAULT_COMPLETE,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a specification (Algorithms 1 and 2 of the paper).
@@ -225,7 +231,8 @@ class WeakLabelNet(nn.Module):
                 ``conditional`` (the other axes from the aggregate posterior given the specified ones),
                 ``product`` (the product of the labels' Gaussians), ``marginal`` (the product of each label's
                 Gaussian marginalised off the other specified groups' axes), ``mixture`` (each label as a mixture over
-                its training demonstrations' codes, :mod:`weaklfd.label_mixtures`; one label too).
+                its training demonstrations' codes, :mod:`weaklfd.label_mixtures`; one label too). None: the
+                task's default (:attr:`default_sampler`).
             spread: scale of the draws' deviation from their Gaussian's mean (1: the paper; 0: the means).
             emphasis: how far each specified label of a *how* group (the effort modality,
                 :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`) is pushed along its axis away from its group's
@@ -240,6 +247,7 @@ class WeakLabelNet(nn.Module):
         Returns:
             ``positions`` (n, T, 7) rad, ``efforts`` (n, T, 7) N m, ``normalized`` (n, T, 14), ``c`` (n, Z).
         """
+        sampler = self.default_sampler if sampler is None else sampler
         if sampler not in SAMPLERS:
             raise ValueError(f"unknown sampler {sampler!r}; samplers are: {', '.join(SAMPLERS)}")
         if spec and not self.has_label_gaussians:

@@ -150,3 +150,26 @@ def test_the_upright_score_trains_the_decoder_and_is_in_the_spec(dataset_dir):
 def test_bad_upright_settings_are_one_config_error(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         PourTransport(**kwargs)
+
+
+def test_rows_decode_part_of_the_batch_with_donors_from_all_of_it(dataset_dir):
+    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
+    dm.setup("fit")
+    batch = next(iter(dm.train_dataloader()))
+    torch.manual_seed(0)
+    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
+        term("Reconstruction", weight=1.0),
+        term("PourTransport", weight=1.0, swap_manner="each", manner_weight=1.0, upright_weight=1.0, rows=2)])
+    loss, logs, _ = module._losses(batch, "train")
+    assert all(torch.isfinite(logs[f"train/{k}"]) for k in ("pour_transport", "pour_manner", "pour_upright"))
+    out = module.net(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
+    step = Step(module.net, batch, out, "train", lambda name: module._noise(f"train_{name}", 0))
+    t = transported(step, "each", 2)
+    assert len(t["positions"]) == 2 and len(t["own_positions"]) == len(batch[TRAJECTORY])
+    assert PourTransport(rows=2).spec()["init_args"]["rows"] == 2
+
+
+@pytest.mark.parametrize("rows", [1, True, 2.5, "4"])
+def test_bad_rows_are_one_config_error(rows):
+    with pytest.raises(ConfigError, match="rows must be an integer >= 2"):
+        PourTransport(rows=rows)

@@ -309,6 +309,7 @@ class PourTransport(LossTerm):
         manner_weight: the manner error's weight (0: not scored).
         upright_weight: the weight of the tilt at the start and the end (0: not scored).
         upright_steps: how many steps at each end are scored.
+        rows: the batch's rows decoded in another scene (:func:`transported`; None: every row).
     """
 
     name = "pour_transport"
@@ -317,9 +318,10 @@ class PourTransport(LossTerm):
 
     def __init__(
         self, weight: float = 1.0, rim_z: float = 0.80, swap_manner: str = "none", manner_weight: float = 0.0,
-        upright_weight: float = 0.0, upright_steps: int = 10,
+        upright_weight: float = 0.0, upright_steps: int = 10, rows: int | None = None,
     ):
         super().__init__(weight)
+        self.rows = _rows("PourTransport", rows)
         if isinstance(rim_z, bool) or not isinstance(rim_z, (int, float)) or not math.isfinite(rim_z):
             raise ConfigError(f"PourTransport: rim_z must be a finite number of metres, got {rim_z!r}")
         _swap("PourTransport", swap_manner, "swap_manner")
@@ -338,7 +340,7 @@ class PourTransport(LossTerm):
             out.update(swap_manner=self.swap_manner, manner_weight=self.manner_weight)
         if self.upright_weight:
             out.update(upright_weight=self.upright_weight, upright_steps=self.upright_steps)
-        return out
+        return out | ({} if self.rows is None else {"rows": self.rows})
 
     def setup(self, net) -> None:
         super().setup(net)
@@ -358,7 +360,7 @@ class PourTransport(LossTerm):
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
-        t = transported(step, self.swap_manner)
+        t = transported(step, self.swap_manner, self.rows)
         made = self._pour_point(t["positions"])
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])

@@ -26,7 +26,7 @@ model:
     - class_path: weaklfd.losses.PositionAdversary  # paper: none; c must not predict the object positions
       init_args: {weight: 300.0}
     - class_path: weaklfd.losses.PourTransport  # paper: none; c decoded in another scene, its side and amount axes each from another row, pours into the same-coloured cup with those rows' manner
-      init_args: {weight: 1000.0, swap_manner: each, manner_weight: 100.0, upright_weight: 100.0}  # upright: held upright at both ends, as every demonstration
+      init_args: {weight: 1000.0, swap_manner: each, manner_weight: 100.0, upright_weight: 100.0, rows: 4}  # upright at both ends, as every demonstration; 4 of the 8 rows decoded in another scene
   lr: 0.001
   betas: [0.9, 0.999]
 data:

@@ -1,5 +1,5 @@
 # lightning.pytorch==2.6.6
-seed_everything: 1
+seed_everything: 0
 trainer:
   accelerator: auto
   strategy: auto
@@ -9,7 +9,7 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: /tmp/s47/runs/C1_s1
+      save_dir: /tmp/s49/runs/r4_s0
       name: pouring-vae_weak
       version: v
       prefix: ''
@@ -98,6 +98,7 @@ model:
     image_code_norm: false
     image_code_detached: true
     keypoint_norm: true
+    keypoint_pool: 1
     decoder_width: 32
     time_features: 6
     regularizer:
@@ -124,6 +125,8 @@ model:
       weight: 1000.0
       swap_manner: each
       manner_weight: 100.0
+      upright_weight: 100.0
+      rows: 4
   lr: 0.001
   betas:
   - 0.9

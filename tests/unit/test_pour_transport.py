@@ -23,6 +23,19 @@ def term(name: str, **init_args) -> dict:
     return {"class_path": f"weaklfd.losses.{name}", "init_args": init_args}
 
 
+def first_batch(dataset_dir) -> dict:
+    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
+    dm.setup("fit")
+    return next(iter(dm.train_dataloader()))
+
+
+def pour_module(**transport) -> WeakLabelModule:
+    """A pouring module with the reconstruction and a PourTransport of ``transport``'s settings (seeded)."""
+    torch.manual_seed(0)
+    return WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2],
+                           losses=[term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, **transport)])
+
+
 def test_the_pour_point_is_the_one_the_cup_heuristic_reads(dataset_dir):
     from weaklfd.evaluation import spatial_points
 
@@ -37,12 +50,8 @@ def test_the_pour_point_is_the_one_the_cup_heuristic_reads(dataset_dir):
 
 
 def test_a_transported_pour_is_scored_and_trains_the_decoder(dataset_dir):
-    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
-    dm.setup("fit")
-    batch = next(iter(dm.train_dataloader()))
-    torch.manual_seed(0)
-    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2],
-                             losses=[term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0)])
+    batch = first_batch(dataset_dir)
+    module = pour_module()
     loss, logs, _ = module._losses(batch, "train")
     value = logs["train/pour_transport"].detach()
     assert torch.isfinite(value) and float(value) > 0
@@ -81,12 +90,8 @@ def test_the_manner_is_what_the_side_and_amount_heuristics_read(dataset_dir):
 
 
 def test_a_swapped_manner_is_scored_against_the_donors(dataset_dir):
-    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
-    dm.setup("fit")
-    batch = next(iter(dm.train_dataloader()))
-    torch.manual_seed(0)
-    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
-        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, swap_manner="each", manner_weight=1.0)])
+    batch = first_batch(dataset_dir)
+    module = pour_module(swap_manner="each", manner_weight=1.0)
     loss, logs, _ = module._losses(batch, "train")
     assert float(logs["train/pour_manner"].detach()) > 0 and torch.isfinite(loss)
     out = module.net(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))
@@ -128,12 +133,8 @@ def test_a_one_step_tilt_is_not_the_pour_the_terms_read(dataset_dir):
 
 
 def test_the_upright_score_trains_the_decoder_and_is_in_the_spec(dataset_dir):
-    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
-    dm.setup("fit")
-    batch = next(iter(dm.train_dataloader()))
-    torch.manual_seed(0)
-    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
-        term("Reconstruction", weight=1.0), term("PourTransport", weight=1.0, upright_weight=10.0, upright_steps=5)])
+    batch = first_batch(dataset_dir)
+    module = pour_module(upright_weight=10.0, upright_steps=5)
     loss, logs, _ = module._losses(batch, "train")
     assert float(logs["train/pour_upright"].detach()) > 0
     loss.backward()
@@ -153,13 +154,8 @@ def test_bad_upright_settings_are_one_config_error(kwargs, message):
 
 
 def test_rows_decode_part_of_the_batch_with_donors_from_all_of_it(dataset_dir):
-    dm = WeakLabelDataModule(path=str(dataset_dir), task="pouring", copies=1)
-    dm.setup("fit")
-    batch = next(iter(dm.train_dataloader()))
-    torch.manual_seed(0)
-    module = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2], losses=[
-        term("Reconstruction", weight=1.0),
-        term("PourTransport", weight=1.0, swap_manner="each", manner_weight=1.0, upright_weight=1.0, rows=2)])
+    batch = first_batch(dataset_dir)
+    module = pour_module(swap_manner="each", manner_weight=1.0, upright_weight=1.0, rows=2)
     loss, logs, _ = module._losses(batch, "train")
     assert all(torch.isfinite(logs[f"train/{k}"]) for k in ("pour_transport", "pour_manner", "pour_upright"))
     out = module.net(batch[IMAGE], batch[TRAJECTORY], torch.Generator().manual_seed(0))

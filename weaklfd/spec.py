@@ -35,6 +35,7 @@ SYNONYMS: dict[str, tuple[str, ...]] = {
     "short": ("briefly",),
     "slow": ("slowly",),
     "fast": ("quickly", "quick"),
+    "sideways": ("side", "beside"),  # "pour from the side", "beside the cup"
 }
 
 # words refused with a reason rather than guessed: "hardly" means "barely" (soft) in English, while

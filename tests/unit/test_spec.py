@@ -29,6 +29,8 @@ def test_dabbing_examples(text, expected):
         ("pour partially into the blue cup from behind", {"amount": "partially", "cup": "blue_cup", "side": "behind"}),
         ("red cup", {"cup": "red_cup"}),
         ("red_cup sideways fully", {"cup": "red_cup", "side": "sideways", "amount": "fully"}),
+        ("pour fully into the blue cup from the side", {"cup": "blue_cup", "side": "sideways", "amount": "fully"}),
+        ("pour partially beside the red cup", {"cup": "red_cup", "side": "sideways", "amount": "partially"}),
         ("Pour into the Blue-Cup.", {"cup": "blue_cup"}),
         ("pour fully into the cup", {"amount": "fully"}),  # a bare "cup" is filler
     ],
@@ -39,9 +41,10 @@ def test_pouring_examples(text, expected):
 
 @pytest.mark.parametrize("label, forms", sorted(SYNONYMS.items()))
 def test_every_accepted_form_names_its_label(label, forms):
-    group = DABBING.group_of(label).name
+    schema = DABBING if label in DABBING.labels else POURING
+    group = schema.group_of(label).name
     for word in (label, *forms):
-        assert parse_spec(f"press {word}", DABBING) == {group: label}
+        assert parse_spec(f"{'press' if schema is DABBING else 'pour'} {word}", schema) == {group: label}
 
 
 def test_case_punctuation_and_repeats():

@@ -217,8 +217,7 @@ class GeneratedTrajectories:
         objects = {} if landmarks is None else {name: (float(u), float(v)) for name, (u, v) in zip(task_schema(self.task).objects, landmarks)}
         if self.task == "dabbing":
             return JudgedPoints(h.dab_pixels(q, labeler.arm, camera).numpy(), "dab point (the tool's lowest point)", objects=objects)
-        pose, tilt = h.pour_pose(q, labeler.arm)
-        tool = pose[torch.arange(len(pose)), h.held_pour(tilt, labeler.thresholds.hold_steps)[1], :3, 3]  # (N, 3) the tool in the pour
+        tool = h.pour_at(q, labeler.arm, labeler.thresholds)[:, :3, 3]  # (N, 3) the tool in the pour
         rim = tool.clone()
         rim[:, 2] = labeler.rim_z
         return JudgedPoints(camera.project(rim)[0].numpy(), f"pour point (held tilt), at the rim height {labeler.rim_z:g} m",

@@ -23,7 +23,7 @@ from weaklfd.errors import ConfigError
 from weaklfd.losses.base import LossTerm, Step
 from weaklfd.metrics.heuristics import DabbingThresholds, press_signals
 from weaklfd.metrics.points import SPATIAL
-from weaklfd.nn.losses import dab_landmarks, pour_landmarks, pour_manner, soft_extreme_times, soft_held_fraction
+from weaklfd.nn.losses import dab_landmarks, pour_landmarks, pour_manner, pour_stretch, soft_extreme_times, soft_held_fraction
 from weaklfd.nn.physics import PhysicsEfforts
 from weaklfd.robot.camera import Kinect2Camera
 from weaklfd.robot.fast_fk import SerialArmKinematics
@@ -292,15 +292,14 @@ class PourTransport(LossTerm):
 
     With ``swap_manner: each`` the decode takes c's side and amount axes each from a donor row (module docstring):
     the cup stays the row's own, the place at it becomes the side donor's, and ``manner_weight`` scores the manner
-    as the heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`): the largest tilt (rad) against the amount
+    as the heuristics read it (:func:`~weaklfd.nn.losses.pour_manner`): the held tilt (rad) against the amount
     donor's, the gripper's direction in the table plane against the side donor's, squared errors summed.
 
-    The pour point and the manner are read at the transported trajectory's largest tilt, wherever it falls; a
-    decoder may place it at the first step, outside the carry (measured: a model trained without ``upright_weight``
-    starts every transported and generated pour already tilted to the target's angle, and pours far less in the
-    pour itself). ``upright_weight`` scores the held container's tilt over the first and last ``upright_steps``
-    steps, where every demonstration holds it upright (it carries and returns it): ``1 - cos(tilt)`` summed over
-    those steps, averaged over the rows.
+    The pour point and the manner are read in the pour as the heuristics find it, the tilt held for
+    :attr:`~weaklfd.metrics.heuristics.PouringThresholds.hold_steps` steps (read at the single largest tilt, the
+    decoder learnt to tip the container at the first step instead of pouring). ``upright_weight`` scores the held
+    container's tilt over the first and last ``upright_steps`` steps, where every demonstration holds it upright (it
+    carries and returns it): ``1 - cos(tilt)`` summed over those steps, averaged over the rows.
 
     Args:
         weight: the term's weight.
@@ -351,17 +350,18 @@ class PourTransport(LossTerm):
         self._own = RowMemo()  # the demonstration's own pour point
         self._own_manner = RowMemo()
 
-    def _pour_point(self, positions: torch.Tensor) -> torch.Tensor:
-        return pour_landmarks(positions, *self._geometry, self.rim_z, self._search)
+    def _pour_point(self, positions: torch.Tensor, stretch=None) -> torch.Tensor:
+        return pour_landmarks(positions, *self._geometry, self.rim_z, self._search, stretch)
 
-    def _manner(self, positions: torch.Tensor) -> torch.Tensor:
-        return pour_manner(positions, self._geometry[0], self._search)
+    def _manner(self, positions: torch.Tensor, stretch=None) -> torch.Tensor:
+        return pour_manner(positions, self._geometry[0], self._search, stretch)
 
     def forward(self, step: Step):
         if len(step.out["i"]) < 2:
             return [], {}
         t = transported(step, self.swap_manner, self.rows)
-        made = self._pour_point(t["positions"])
+        stretch = pour_stretch(t["positions"], self._search)  # the decode's pour, found once for both readings
+        made = self._pour_point(t["positions"], stretch)
         with torch.no_grad():
             own = self._own(self._pour_point, t["own_positions"])
         cups = step.batch[LANDMARKS].to(made)  # (B, 2, 2)
@@ -374,7 +374,7 @@ class PourTransport(LossTerm):
             with torch.no_grad():
                 own_manner = self._own_manner(self._manner, t["own_positions"])
             target = torch.cat([own_manner[amount, :1], own_manner[side, 1:]], dim=1)  # tilt; gripper direction
-            manner = (self._manner(t["positions"]) - target).pow(2).sum(-1).mean()
+            manner = (self._manner(t["positions"], stretch) - target).pow(2).sum(-1).mean()
             parts.append(self.manner_weight * manner)
             logs["pour_manner"] = manner
         if self.upright_weight:

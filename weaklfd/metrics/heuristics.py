@@ -170,15 +170,20 @@ def amount_class(positions: torch.Tensor, arm: PR2Arm, th: PouringThresholds = P
     return (held_pour(tilt, th.hold_steps)[0] <= th.full_tilt_rad).long()
 
 
+def pour_at(positions: torch.Tensor, arm: PR2Arm, th: PouringThresholds = PouringThresholds()) -> torch.Tensor:
+    """(B, T, 7) -> (B, 4, 4) the tool pose in the pour (:func:`held_pour`'s step), where the side and cup heuristics
+    read it."""
+    pose, tilt = pour_pose(positions, arm)
+    return pose[torch.arange(len(pose)), held_pour(tilt, th.hold_steps)[1]]
+
+
 def side_class(positions: torch.Tensor, arm: PR2Arm, th: PouringThresholds = PouringThresholds()) -> torch.Tensor:
     """(B, T, 7) -> (B,) 0 = behind (gripper across the table, tilting towards the robot), 1 = sideways.
 
     In the pour (:func:`held_pour`) the gripper (tool x axis) points along base_link y when pouring
     from behind the cup and along x when pouring from its side.
     """
-    pose, tilt = pour_pose(positions, arm)
-    at = held_pour(tilt, th.hold_steps)[1]
-    gripper = pose[torch.arange(len(pose)), at, :3, 0]  # (B, 3)
+    gripper = pour_at(positions, arm, th)[:, :3, 0]  # (B, 3)
     return (gripper[:, 0].abs() > gripper[:, 1].abs()).long()
 
 
@@ -191,9 +196,7 @@ def cup_class(
     The pour point (the tool in the pour, :func:`held_pour`) is dropped onto the cups' rim height, projected, and
     compared with the segmented cup centres: the nearer cup is the target.
     """
-    pose, tilt = pour_pose(positions, arm)
-    at = held_pour(tilt, th.hold_steps)[1]
-    point = pose[torch.arange(len(pose)), at, :3, 3].clone()  # (B, 3)
+    point = pour_at(positions, arm, th)[:, :3, 3].clone()  # (B, 3)
     point[:, 2] = rim_z
     uv = camera.project(point)[0][:, None, :]  # (B, 1, 2)
     dist = (uv - cups_uv.to(uv.dtype)).norm(dim=-1)  # (B, 2)

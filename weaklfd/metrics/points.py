@@ -21,8 +21,7 @@ def spatial_points(labeler, positions: torch.Tensor) -> torch.Tensor:
     cam = labeler.camera
     if labeler.schema.task == "dabbing":
         return h.dab_pixels(q, labeler.arm, cam)
-    pose, tilt = h.pour_pose(q, labeler.arm)
-    point = pose[torch.arange(len(pose)), h.held_pour(tilt, labeler.thresholds.hold_steps)[1], :3, 3].clone()
+    point = h.pour_at(q, labeler.arm, labeler.thresholds)[:, :3, 3].clone()
     point[:, 2] = labeler.rim_z
     return cam.project(point)[0]
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import torch
 
-from weaklfd.metrics.heuristics import held_pour, held_stretch
+from weaklfd.metrics.heuristics import held_stretch, pour_pose
 
 
 def scene_loss(predicted: torch.Tensor, landmarks: torch.Tensor) -> torch.Tensor:
@@ -74,18 +74,19 @@ def dab_landmarks(positions: torch.Tensor, arm, camera, search=None) -> torch.Te
     return (uv / size * 2 - 1).to(positions.dtype)
 
 
-def _tilts(positions: torch.Tensor, arm) -> torch.Tensor:
-    """(B, T, 7) joint positions (rad) -> (B, T) the held container's tilt from upright (rad), without gradient."""
-    return torch.arccos(arm.tool_pose(positions.detach())[..., 2, 2].clamp(-1.0, 1.0))
+def pour_stretch(positions: torch.Tensor, arm) -> tuple[torch.Tensor, torch.Tensor]:
+    """(B, T, 7) joint positions (rad) -> the pour's stretch (:func:`~weaklfd.metrics.heuristics.held_stretch`), found
+    without gradient: (B,) its least and (B,) its most tilted step."""
+    with torch.no_grad():
+        return held_stretch(pour_pose(positions.detach(), arm)[1])
 
 
-def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=None) -> torch.Tensor:
+def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=None, stretch=None) -> torch.Tensor:
     """(B, T, 7) joint positions (rad) -> (B, 2) the pour point, as the cup heuristic finds it (the tool in the
     pour, :func:`~weaklfd.metrics.heuristics.held_pour`, dropped onto the rim height ``rim_z``), in the image in the
     landmarks' units ([-1, 1]); differentiable in the positions of that step (found without gradient). Arguments
-    as :func:`dab_landmarks`'s."""
-    with torch.no_grad():
-        at = held_pour(_tilts(positions, search or arm))[1]
+    as :func:`dab_landmarks`'s; ``stretch``: :func:`pour_stretch` of these positions, where it was found already."""
+    _, at = pour_stretch(positions, search or arm) if stretch is None else stretch
     point = arm.tool_position(positions[torch.arange(len(positions)), at])
     point = torch.cat([point[:, :2], torch.full_like(point[:, 2:], rim_z)], dim=1)
     uv, _ = camera.project(point)
@@ -93,14 +94,13 @@ def pour_landmarks(positions: torch.Tensor, arm, camera, rim_z: float, search=No
     return (uv / size * 2 - 1).to(positions.dtype)
 
 
-def pour_manner(positions: torch.Tensor, arm, search=None) -> torch.Tensor:
+def pour_manner(positions: torch.Tensor, arm, search=None, stretch=None) -> torch.Tensor:
     """(B, T, 7) joint positions (rad) -> (B, 3) what the side and amount heuristics read in the pour
     (:func:`~weaklfd.metrics.heuristics.held_pour`): the held tilt (rad; the tilt at the least tilted step of the
     held stretch) and the gripper's (tool x axis) |x| and |y| in base_link at the pour's step, as a unit vector in
     the table plane; differentiable in the positions of those steps (found without gradient). Arguments as
-    :func:`dab_landmarks`'s."""
-    with torch.no_grad():
-        weakest, at = held_stretch(_tilts(positions, search or arm))
+    :func:`pour_landmarks`'s."""
+    weakest, at = pour_stretch(positions, search or arm) if stretch is None else stretch
     rows = torch.arange(len(positions))
     tilt = torch.arccos(arm.tool_pose(positions[rows, weakest])[:, 2, 2].clamp(-1.0 + 1e-6, 1.0 - 1e-6))
     pose = arm.tool_pose(positions[rows, at])  # (B, 4, 4)

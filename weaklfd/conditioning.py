@@ -514,6 +514,18 @@ def default_sampler(task: str, has_demo_codes: bool = True) -> str:
     return DEFAULT_SAMPLER if sampler == "mixture" and not has_demo_codes else sampler
 
 
+def single_label_other(default: str) -> str:
+    """The sampler whose single labels an evaluation records beside the default's: ``mixture`` (around a
+    demonstration) beside a Gaussian default, :data:`DEFAULT_SAMPLER` (Algorithm 1, as every Gaussian sampler draws one
+    label) beside ``mixture``.
+
+    Example:
+        >>> single_label_other("marginal"), single_label_other("mixture")
+        ('mixture', 'marginal')
+    """
+    return DEFAULT_SAMPLER if default == "mixture" else "mixture"
+
+
 def resolve_sampler(sampler: str | None, flag: str = "sampler", task: str | None = None) -> str:
     """``sampler``, or the default for None (``task``'s, :func:`default_sampler`; :data:`DEFAULT_SAMPLER` without
     one); SamplerError naming ``flag`` otherwise.

@@ -32,7 +32,7 @@ import torch
 from datamodules.datamodule import load_local
 from weaklfd.atomic import atomic_path
 from weaklfd.checkpoint import read_checkpoint
-from weaklfd.conditioning import DEFAULT_COMPLETE, DEFAULT_SAMPLER, SAMPLERS, check_emphasis, check_spread, drawn_emphasis
+from weaklfd.conditioning import DEFAULT_COMPLETE, SAMPLERS, check_emphasis, check_spread, drawn_emphasis, single_label_other
 from weaklfd.errors import EvaluationError
 from weaklfd.metrics import HeuristicLabeler
 from weaklfd.metrics.agreement import composition_name, compositions
@@ -418,7 +418,7 @@ def evaluate_model(
     single = single_label_scores(module, labeler, scenes, num, seed, progress, **draws)
     # single labels drawn the other way: around a demonstration's code (mixture) or from the label's Gaussian (Algorithm 1,
     # which every Gaussian sampler draws one label by), whichever is not the default
-    other = DEFAULT_SAMPLER if default == "mixture" else "mixture"
+    other = single_label_other(default)
     single_by_sampler = {other: single_label_scores(module, labeler, scenes, num, seed, progress, sampler=other, **draws)} if other in samplers else {}
     by_sampler = {name: composition_scores(module, labeler, scenes, num, seed, progress, sampler=name, **draws) for name in samplers}
     spatial = composition_scores(module, labeler, scenes, num, seed, progress, spatial=True, **draws)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from weaklfd.conditioning import DEFAULT_EMPHASIS, PAPER_DRAWS, SAMPLERS, drawn_emphasis
+from weaklfd.conditioning import DEFAULT_EMPHASIS, PAPER_DRAWS, SAMPLERS, drawn_emphasis, single_label_other
 from weaklfd.evaluation import ratio, read_metrics, with_scene_reference, write_atomic, write_json
 from weaklfd.figures import study_figures
 from weaklfd.provenance import PAPER_NAMES, VARIANTS
@@ -461,7 +461,7 @@ def tables_markdown(task: str, summary: dict, commands: list[str]) -> str:
             lines.append(f"| {PAPER_NAME(v)} | " + " | ".join(cells) + " |")
     if any(p.get("single_by_sampler") for p in variants.values()):
         default = next(iter(variants.values())).get("sampler") or "marginal"
-        other = "marginal" if default == "mixture" else "mixture"
+        other = single_label_other(default)
         name = lambda s: "Algorithm 1" if s != "mixture" else "mixture"  # noqa: E731 every Gaussian sampler draws one label by Algorithm 1
         lines += ["", "### Single labels by sampler: mean (min) over the labels", "",
                   "Algorithm 1 draws every axis from the label's Gaussian; `mixture` draws around a demonstration of the label.", "",

@@ -437,26 +437,29 @@ DEFAULT_SAMPLER = "marginal"  # measured (docs/decisions.md, the sampler row); "
 TASK_SAMPLERS = {"pouring": "mixture"}  # a task's own default, where it is not DEFAULT_SAMPLER (docs/decisions.md, the sampler row):
 # pouring sideways is two motions (beside the cup on its left or on its right), which one Gaussian per label averages
 DEFAULT_EMPHASIS = 1.25  # measured (docs/decisions.md, the emphasis row); the paper's sampling is 1
+TASK_EMPHASIS = {"pouring": 1.5}  # a task's own default, where it is not DEFAULT_EMPHASIS (docs/decisions.md, the emphasis row):
+# pouring's one pushed group, the amount: `fully` is met more often half as far again out
 EMPHASIS_MODALITIES = ("effort", "manner")  # the groups a model's emphasis pushes: the how of a demonstration (dabbing's force, duration
-# and speed; pouring's side and amount), never where (docs/decisions.md, the emphasis row)
+# and speed; pouring's amount; not pouring's side, LabelGroup.emphasised), never where (docs/decisions.md, the emphasis row)
 DEFAULT_COMPLETE = True  # measured (docs/decisions.md, the completion row): WeakLabelNet.generate completes the how groups
 COMPLETED_MODALITIES = ("effort", "manner")  # the how of a demonstration: left out of a specification, each draw picks a label
 
 
 def group_emphasis(groups, spec: dict[int, int], emphasis: float) -> dict[int, float]:
-    """``emphasis`` for each specified group of an :data:`EMPHASIS_MODALITIES` modality (``groups``: the task's
-    LabelGroups), none for the others (measured, docs/decisions.md): further out along the depth axis a dab lands
-    nearer the robot, where the same press reads soft, and pushing pouring's cup with its side and amount lowered
-    its compositions, where pushing side and amount alone raised them.
+    """``emphasis`` for each specified group of an :data:`EMPHASIS_MODALITIES` modality that is ``emphasised``
+    (``groups``: the task's LabelGroups), none for the others (measured, docs/decisions.md): further out along the
+    depth axis a dab lands nearer the robot, where the same press reads soft; pushing pouring's cup with its side
+    and amount lowered its compositions; and pouring's `sideways` is two motions (beside the cup on its left or
+    right) on one axis, which one push cannot serve (pushing it lowered the compositions too).
 
     Example:
         >>> from weaklfd.schema import task_schema
         >>> group_emphasis(task_schema("dabbing").groups, {0: 1, 2: 1}, 1.5)
         {2: 1.5}
         >>> group_emphasis(task_schema("pouring").groups, {0: 1, 1: 1, 2: 0}, 1.25)
-        {1: 1.25, 2: 1.25}
+        {2: 1.25}
     """
-    return {j: float(emphasis) for j in spec if groups[j].modality in EMPHASIS_MODALITIES}
+    return {j: float(emphasis) for j in spec if groups[j].modality in EMPHASIS_MODALITIES and groups[j].emphasised}
 
 
 def drawn_emphasis(groups, emphasis: float) -> float:
@@ -491,15 +494,26 @@ def check_spread(spread, flag: str = "spread") -> float:
     return value
 
 
-def check_emphasis(emphasis, flag: str = "emphasis") -> float:
-    """``emphasis`` as a float if it is a finite number >= 0, :data:`DEFAULT_EMPHASIS` for None; SamplerError naming
-    ``flag`` otherwise.
+def default_emphasis(task: str | None = None) -> float:
+    """The emphasis a task's draws are made at unless told: :data:`TASK_EMPHASIS` for the task, else
+    :data:`DEFAULT_EMPHASIS`.
 
     Example:
-        >>> check_emphasis(None), check_emphasis("1")
-        (1.25, 1.0)
+        >>> default_emphasis("dabbing"), default_emphasis("pouring"), default_emphasis()
+        (1.25, 1.5, 1.25)
     """
-    return DEFAULT_EMPHASIS if emphasis is None else check_spread(emphasis, flag)
+    return TASK_EMPHASIS.get(task, DEFAULT_EMPHASIS)
+
+
+def check_emphasis(emphasis, flag: str = "emphasis", task: str | None = None) -> float:
+    """``emphasis`` as a float if it is a finite number >= 0, the task's :func:`default_emphasis` for None;
+    SamplerError naming ``flag`` otherwise.
+
+    Example:
+        >>> check_emphasis(None), check_emphasis(None, task="pouring"), check_emphasis("1")
+        (1.25, 1.5, 1.0)
+    """
+    return default_emphasis(task) if emphasis is None else check_spread(emphasis, flag)
 
 
 def default_sampler(task: str, has_demo_codes: bool = True) -> str:

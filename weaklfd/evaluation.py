@@ -391,19 +391,19 @@ def evaluate_model(
         spread: scale of every latent draw's deviation from its Gaussian's mean (1: the paper's
             sampling; smaller draws more typical demonstrations, :mod:`weaklfd.conditioning`).
         emphasis: how far every specified effort label is pushed along its group's axis away from the
-            group's other labels (1: the paper's sampling; None: :data:`~weaklfd.conditioning.DEFAULT_EMPHASIS`).
+            group's other labels (1: the paper's sampling; None: the task's, :func:`~weaklfd.conditioning.default_emphasis`).
     """
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise EvaluationError(f"--num must be a positive integer, got {num}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise EvaluationError(f"--seed must be a non-negative integer, got {seed}")
     spread = check_spread(spread, "--spread")  # a SamplerError: one line from the CLI, like EvaluationError
-    emphasis = check_emphasis(emphasis, "--emphasis")
+    check_emphasis(emphasis, "--emphasis")  # one error line before the model is read
     module, model_info = _model_and_source(ckpt, recipe)
     if not module.has_label_gaussians:
         raise EvaluationError(f"checkpoint {ckpt} has no label Gaussians: train it at least one epoch")
     schema = module.schema
-    emphasis = drawn_emphasis(schema.groups, emphasis)  # recorded as drawn
+    emphasis = drawn_emphasis(schema.groups, check_emphasis(emphasis, "--emphasis", schema.task))  # recorded as drawn
     draws = {"spread": spread, "emphasis": emphasis}
     labeler = make_labeler(module)
     test = load_demos(data, schema, "test", module.channel_min, module.channel_max)

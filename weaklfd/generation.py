@@ -49,7 +49,7 @@ def generate_files(
         sampler: how a composition is sampled (:data:`weaklfd.conditioning.SAMPLERS`); None: the default.
         spread: scale of the latent draws around their Gaussians' means (1: the paper; 0: the means).
         emphasis: how far each specified effort label is pushed along its axis (1: the paper; None: the default,
-            :data:`weaklfd.conditioning.DEFAULT_EMPHASIS`).
+            :func:`weaklfd.conditioning.default_emphasis` of the model's task).
 
     Returns:
         the written files by kind (``npz``, ``json``, ``png``), and per trajectory whether the heuristics judge
@@ -58,7 +58,7 @@ def generate_files(
     """
     resolve_sampler(sampler, "--sampler")  # the flags' names in the one error line
     check_spread(spread, "--spread")
-    emphasis = check_emphasis(emphasis, "--emphasis")
+    check_emphasis(emphasis, "--emphasis")  # None: the model's task's default, drawn by model.generate
     if not 1 <= num <= MAX_GENERATE:
         raise WeakLFDError(f"--num must be between 1 and {MAX_GENERATE}, got {num}")
     rate_hz = check_rate_hz(rate_hz)

@@ -9,6 +9,13 @@ And the product of a composition's Gaussians takes in how each label's demonstra
 in the other groups (8 of the 10 `short` demonstrations are soft, so `hard short *` is drawn
 half-soft).
 
+A tuple's demonstrations are only those whose codes the model itself reads as every asked label (on
+each specified axis, likelier under that label's Gaussian than under the group's others): a
+`blue_cup` demonstration encoded behind the cup is no member of a `blue_cup sideways fully` tuple.
+On the clean pouring build the heaviest tuples of that composition held such demonstrations, and
+its draws were judged partially in 0.30-0.88 of each test scene (0.29 met it; 1.00 with the
+reading, docs/decisions.md, the sampler row).
+
 Here label (j, l) is the mixture of N(m_n, (h s)^2) over the posterior means m_n of the training
 demonstrations labelled l in group j, with s the per-axis std of all of them and h the bandwidth (a
 kernel density estimate). One label: a demonstration of that label is picked at random and the draw
@@ -91,11 +98,33 @@ class LabelMixtures:
             shift[a] = (emphasis_of(emphasis, j) - 1.0) * (means[l] - means.mean())
         return shift
 
-    def tuples(self, spec: dict[int, int], generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
-        """The mixture of ``spec``: (M,) weights summing to 1 and (M, Z) centres, one per tuple of
-        one demonstration per specified label (a random subset of MAX_TUPLES where there are more)."""
+    def reads(self, group: int, label: int) -> Tensor:
+        """(N,) bool: the codes whose axis of ``group`` is likelier under ``label``'s Gaussian on that axis (the mean
+        and std of its demonstrations' codes there) than under any other label's of the group."""
+        a = self.group_axes[group]
+        x = self.codes[:, a]
+        log_density = []
+        for k in range(self.group_sizes[group]):
+            v = self.codes[self.members(group, k), a]
+            std = (v.std() if len(v) > 1 else self.scale[a]).clamp_min(1e-6)
+            log_density.append(-0.5 * ((x - v.mean()) / std).pow(2) - std.log())
+        return torch.stack(log_density, 1).argmax(1) == label
+
+    def agreeing_members(self, spec: dict[int, int]) -> list[Tensor]:
+        """For each specified group in order, its label's demonstrations whose codes read (:meth:`reads`) as every
+        label of ``spec``; all of its demonstrations where none does."""
         groups = sorted(spec)
-        members = [self.members(j, spec[j]) for j in groups]
+        members = [self.members(j, spec[j]) for j in groups]  # ValueError for an unknown label
+        agree = torch.ones(len(self.codes), dtype=torch.bool)
+        for j in groups:
+            agree &= self.reads(j, spec[j])
+        return [m[agree[m]] if bool(agree[m].any()) else m for m in members]
+
+    def tuples(self, spec: dict[int, int], generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+        """The mixture of ``spec``: (M,) weights summing to 1 and (M, Z) centres, one per tuple of one demonstration
+        per specified label, from :meth:`agreeing_members` (a random subset of MAX_TUPLES where there are more)."""
+        groups = sorted(spec)
+        members = self.agreeing_members(spec)
         if math.prod(len(m) for m in members) <= MAX_TUPLES:
             index = torch.tensor(list(itertools.product(*[m.tolist() for m in members])))  # (M, K)
         else:

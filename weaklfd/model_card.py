@@ -35,7 +35,7 @@ import yaml
 from huggingface_hub import EvalResult, ModelCard, ModelCardData
 
 from weaklfd.atomic import atomic_path
-from weaklfd.conditioning import DEFAULT_EMPHASIS, PAPER_DRAWS
+from weaklfd.conditioning import PAPER_DRAWS, default_emphasis
 from weaklfd.errors import WeakLFDError
 from weaklfd.losses import TERMS
 from weaklfd.model.upgrade import is_flat, upgrade_hparams
@@ -491,14 +491,15 @@ def _limitations(metrics: dict, config: dict, effort: dict | None = None) -> lis
     draws = [f"{name} {metrics[name]:g}" for name, paper in PAPER_DRAWS.items() if _number(metrics.get(name)) not in (None, paper)]
     if draws:
         items.append(f"**Not the paper's sampling.** These figures were measured with the latent draws at {', '.join(draws)} "
-                     f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {DEFAULT_EMPHASIS:g} (the how labels "
-                     "only: force, duration, speed; pouring's side and amount) unless given `--spread` / `--emphasis`.")
+                     f"(1: the paper's); `weaklfd generate` draws at spread 1 and emphasis {default_emphasis(config['task']):g} "
+                     "(the how labels only: force, duration, speed; pouring's amount) unless given `--spread` / `--emphasis`.")
     if metrics.get("completes_how_groups"):
         if metrics.get("sampler") == "mixture":
             items.append("**Drawn around demonstrations.** The default `mixture` sampler draws each label around one of "
                          "its training demonstrations' codes, and a composition around a tuple of demonstrations that agree "
-                         "on the specified axes (pouring sideways is two motions, beside the cup on its left or on its "
-                         "right, which one Gaussian per label averages); `--sampler marginal` draws from the labels' "
+                         "on the specified axes, of demonstrations whose codes read as every asked label (pouring sideways "
+                         "is two motions, beside the cup on its left or on its right, which one Gaussian per label "
+                         "averages); `--sampler marginal` draws from the labels' "
                          "Gaussians, `--sampler paper` the paper's Algorithms 1 and 2 as they are.")
         else:
             items.append("**Unspecified how labels.** With the default `marginal` sampler each draw gives every how group "

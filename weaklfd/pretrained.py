@@ -231,11 +231,11 @@ class WeakLabelModel(
                 sampling, smaller the label's more typical trajectories, 0 its typical one only.
             emphasis: how far each specified effort label (force, duration, speed) is pushed along its
                 concept axis away from its group's other labels: 1 the paper's sampling, 1.5 half as far again;
-                None: :data:`weaklfd.conditioning.DEFAULT_EMPHASIS`. No other group is pushed.
+                None: the task's, :func:`weaklfd.conditioning.default_emphasis`. No other group is pushed.
         """
         sampler = self.net.default_sampler if sampler is None else resolve_sampler(sampler)
         spread = check_spread(spread)
-        emphasis = check_emphasis(emphasis)
+        emphasis = check_emphasis(emphasis, task=self.task)
         num = check_count(num, "num", MAX_GENERATE)
         seed = check_count(seed, "seed", 2**32 - 1, minimum=0)
         rate_hz = check_rate_hz(rate_hz)

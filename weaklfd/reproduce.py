@@ -358,13 +358,13 @@ def reproduce(
         report: where progress lines go.
         spread: scale of the evaluation's latent draws around their Gaussians' means (1: the paper).
         emphasis: how far the evaluation pushes each specified effort label along its axis (1: the paper;
-            None: :data:`~weaklfd.conditioning.DEFAULT_EMPHASIS`).
+            None: the task's, :func:`~weaklfd.conditioning.default_emphasis`).
     """
     if epochs < 1:
         raise ReproduceError(f"--epochs must be a positive integer, got {epochs}")
     if parallel < 1 or threads < 1:
         raise ReproduceError(f"--jobs and --threads must be positive, got {parallel} and {threads}")
-    emphasis = drawn_emphasis(task_schema(task).groups, check_emphasis(emphasis, "--emphasis"))
+    emphasis = drawn_emphasis(task_schema(task).groups, check_emphasis(emphasis, "--emphasis", task))
     draws = {"spread": check_spread(spread, "--spread"), "emphasis": emphasis}
     if not Path(data).is_dir():
         raise ReproduceError(f"dataset folder {data} does not exist; build it with `weaklfd data build --out {data}`")

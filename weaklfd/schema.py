@@ -57,12 +57,18 @@ class LabelGroup:
         axis: index of the latent axis c_j this group is tied to.
         modality: where the concept shows (``spatial``: image + joint angles; ``effort``: joint
             efforts; ``manner``: joint angles).
+        emphasised: whether the samplers' emphasis pushes this group's labels along its axis
+            (:func:`weaklfd.conditioning.group_emphasis`). False for pouring's side: `sideways` is two motions,
+            beside the cup on its left or on its right, at two places on the one axis, and a push from
+            the labels' midpoint moves a draw made at one of them by the same amount whichever it is
+            (measured to cost compositions, docs/decisions.md, the emphasis row).
     """
 
     name: str
     labels: tuple[str, ...]
     axis: int
     modality: str
+    emphasised: bool = True
 
 
 @dataclass(frozen=True)
@@ -170,7 +176,7 @@ POURING = TaskSchema(
     task="pouring",
     groups=(
         LabelGroup("cup", ("red_cup", "blue_cup"), axis=0, modality="spatial"),
-        LabelGroup("side", ("behind", "sideways"), axis=1, modality="manner"),
+        LabelGroup("side", ("behind", "sideways"), axis=1, modality="manner", emphasised=False),
         LabelGroup("amount", ("fully", "partially"), axis=2, modality="manner"),
     ),
     objects=("red_cup", "blue_cup"),

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from weaklfd.conditioning import DEFAULT_EMPHASIS, PAPER_DRAWS, SAMPLERS, drawn_emphasis, single_label_other
+from weaklfd.conditioning import PAPER_DRAWS, SAMPLERS, default_emphasis, drawn_emphasis, single_label_other
 from weaklfd.evaluation import ratio, read_metrics, with_scene_reference, write_atomic, write_json
 from weaklfd.figures import study_figures
 from weaklfd.provenance import PAPER_NAMES, VARIANTS
@@ -581,7 +581,7 @@ def write_study(
         summary["figures"] = [str(p.relative_to(out)) for p in study_figures(task, summary, by_variant, data, out / "figures")]
     seeds = " ".join(str(s) for s in summary["seeds"])
     where = (f" --data {data}" if str(data) != "weak-label-lfd" else "") + (f" --recipes {recipes_dir}" if recipes_dir else "")
-    defaults = {**PAPER_DRAWS, "emphasis": drawn_emphasis(task_schema(task).groups, DEFAULT_EMPHASIS)}  # what reproduce draws unless told
+    defaults = {**PAPER_DRAWS, "emphasis": drawn_emphasis(task_schema(task).groups, default_emphasis(task))}  # what reproduce draws unless told
     where += "".join(f" --{name} {summary[name]:g}" for name in PAPER_DRAWS if summary[name] != defaults[name])
     summary["recipes"] = str(recipes_dir or "recipes")
     base = f"weaklfd reproduce --task {task} --out {out} --epochs {epochs} --seeds {seeds} --num {num} --variants {' '.join(order)}{where}"

@@ -24,6 +24,12 @@ def _mixtures(**kw) -> LabelMixtures:
     return LabelMixtures(CODES, LABELS, (2, 2, 2), (0, 1, 2), **kw)
 
 
+def _every_tuple(m: LabelMixtures) -> LabelMixtures:
+    """``m`` with every demonstration of each asked label in its tuples, as if every one read as the whole composition."""
+    m.agreeing_members = lambda spec: [m.members(j, spec[j]) for j in sorted(spec)]
+    return m
+
+
 def test_one_label_is_drawn_around_its_own_demonstrations():
     m = _mixtures()
     draws = m.sample({0: 1}, 4000, torch.Generator().manual_seed(0))
@@ -36,15 +42,33 @@ def test_one_label_is_drawn_around_its_own_demonstrations():
 
 
 def test_a_composition_keeps_the_tuples_that_agree_on_the_specified_axes():
-    m = _mixtures()
-    # label 1 of group 0 (axis 0 at +1) with label 0 of group 1: only demonstration 4 is also +1 on axis 0
+    m = _every_tuple(_mixtures(bandwidth=2.0))  # wide kernels: tuples that disagree keep some weight
     weights, centres = m.tuples({0: 1, 1: 0})
     assert len(weights) == 2 * 2 and float(weights.sum()) == pytest.approx(1.0)
     best = centres[weights.argmax()]
-    assert float(best[0]) == pytest.approx(1.0) and float(best[1]) == pytest.approx(-1.0)  # tuple (2 or 3, 4)
+    assert float(best[0]) == pytest.approx(1.0) and float(best[1]) == pytest.approx(-1.0)  # tuple (3, 4)
+
+
+def test_a_composition_draws_on_the_demonstrations_that_read_as_every_asked_label():
+    m = _mixtures()
+    # label 1 of group 0 (axis 0 at +1) with label 0 of group 1 (axis 1 at -1): of 2 and 3, only 3 is also -1 on
+    # axis 1; of 4 and 5, only 4 is also +1 on axis 0
+    assert m.reads(0, 1).tolist() == [False, False, True, True, True, False, False, False, False]
+    assert [t.tolist() for t in m.agreeing_members({0: 1, 1: 0})] == [[3], [4]]
+    weights, centres = m.tuples({0: 1, 1: 0})
+    assert len(weights) == 1 and torch.allclose(centres[0], (CODES[3] + CODES[4]) / 2)
     draws = m.sample({0: 1, 1: 0}, 2000, torch.Generator().manual_seed(1))
     assert float((draws[:, 0] > 0.5).float().mean()) > 0.99  # the product of the Gaussians would pull axis 0 to ~0.5
-    assert m.effective_tuples({0: 1, 1: 0}) < 2.5
+    assert m.effective_tuples({0: 1, 1: 0}) == pytest.approx(1.0)
+
+
+def test_a_label_none_of_whose_demonstrations_agrees_keeps_them_all():
+    codes = torch.tensor([[-1.0, 1.0], [-1.2, 1.1], [1.0, -1.05], [1.2, -1.0],  # group 0 on axis 0
+                          [-1.1, -1.0], [-1.0, -1.1], [-1.1, 1.0], [-1.0, 1.2]])  # group 1 on axis 1, all at -1 on axis 0
+    labels = torch.tensor([[0, -1], [0, -1], [1, -1], [1, -1], [-1, 0], [-1, 0], [-1, 1], [-1, 1]])
+    m = LabelMixtures(codes, labels, (2, 2), (0, 1))
+    assert [t.tolist() for t in m.agreeing_members({0: 1, 1: 0})] == [[2, 3], [4, 5]]  # 2, 3 agree; 4, 5 read as label 0 of group 0
+    assert [t.tolist() for t in m.agreeing_members({0: 0, 1: 0})] == [[0, 1], [4, 5]]  # 0, 1 read as label 1 of group 1
 
 
 def test_emphasis_shifts_the_specified_axes_and_the_draws_are_reproducible():
@@ -134,7 +158,7 @@ def test_a_study_pools_the_mixture_only_where_every_run_has_it():
 
 
 def test_a_wider_other_bandwidth_lets_each_label_decide_its_own_axis():
-    wide = _mixtures(other_bandwidth=100.0)
+    wide = _every_tuple(_mixtures(other_bandwidth=100.0))
     weights, centres = wide.tuples({0: 1, 1: 0})
     assert wide.effective_tuples({0: 1, 1: 0}) > 3.9  # every tuple agrees well enough now
     for centre in centres:  # axis 0 from the group-0 demonstration (+1), axis 1 from the group-1 one (-1)

@@ -178,7 +178,8 @@ def test_the_default_emphasis_pushes_the_how_groups_of_both_tasks_and_never_wher
 
     dabbing, pouring = task_schema("dabbing").groups, task_schema("pouring").groups
     assert group_emphasis(dabbing, {0: 1, 1: 0, 2: 1, 3: 0, 4: 1}, 1.25) == {2: 1.25, 3: 1.25, 4: 1.25}  # not left / front
-    assert group_emphasis(pouring, {0: 1, 1: 1, 2: 0}, 1.25) == {1: 1.25, 2: 1.25}  # side and amount, never the cup
+    assert group_emphasis(pouring, {0: 1, 1: 1, 2: 0}, 1.25) == {2: 1.25}  # the amount: never the cup, nor the side (two motions on one axis)
+    assert group_emphasis(pouring, {1: 1}, 1.5) == {}
     assert group_emphasis(pouring, {0: 0}, 1.25) == {}
     assert drawn_emphasis(pouring, 1.25) == drawn_emphasis(dabbing, 1.25) == 1.25
 
@@ -205,3 +206,18 @@ def test_changed_draws_names_only_the_settings_that_are_not_the_paper_s():
     assert changed_draws({}) == {} and changed_draws(dict(PAPER_DRAWS)) == {}  # missing counts as the paper's
     assert changed_draws({"num": 200, "emphasis": 1.5, "spread": 1.0}) == {"emphasis": 1.5}
     assert list(changed_draws({"emphasis": 2.0, "spread": 0.5})) == ["spread", "emphasis"]  # PAPER_DRAWS' order
+
+
+def test_pouring_draws_at_its_own_default_emphasis():
+    """Pouring's default emphasis (1.5, its amount only) is what its model draws at unless told; dabbing's stays 1.25."""
+    from weaklfd.conditioning import DEFAULT_EMPHASIS, default_emphasis
+    from weaklfd.module import WeakLabelModule
+
+    assert default_emphasis("pouring") == 1.5 and default_emphasis("dabbing") == DEFAULT_EMPHASIS == 1.25
+    net = WeakLabelModule(task="pouring", group_sizes=[2, 2, 2], group_axes=[0, 1, 2]).net
+    net.gauss_counts.fill_(1.0)  # as if fitted, to reach the sampler
+    net.gauss_means.copy_(torch.randn(net.gauss_means.shape, generator=torch.Generator().manual_seed(0)))
+    image, spec = torch.rand(3, 128, 128), {0: 1, 1: 1, 2: 0}
+    draw = lambda **kw: net.generate(image, spec, n=4, seed=3, sampler="product", **kw)["c"]  # noqa: E731
+    torch.testing.assert_close(draw(), draw(emphasis=1.5))
+    assert not torch.allclose(draw(), draw(emphasis=1.25))

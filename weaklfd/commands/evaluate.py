@@ -29,7 +29,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", default="0", help="seed of the latent draws, 0 .. 2**32-1 (default 0)")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the means only; recorded in metrics.json")
-    p.add_argument("--emphasis", default=None, help="how far each specified effort label (force, duration, speed) is pushed along its concept axis away from the group's other labels: 1 the paper's sampling, 1.25 (default, measured) a quarter as far again; no other group is pushed; recorded in metrics.json")
+    p.add_argument("--emphasis", default=None, help="how far each specified effort label (force, duration, speed) is pushed along its concept axis away from the group's other labels: 1 the paper's sampling; default (measured) 1.25, a quarter as far again, for dabbing and 1.5 for pouring's amount; pouring's cup and side and dabbing's where are not pushed; recorded in metrics.json")
     p.add_argument("--recipe", default=None, help="the recipe the model was trained from (recorded in metrics.json)")
     p.add_argument("--figures", action="store_true", help="also write the traversal and label-Gaussian figures")
     p.add_argument("--json", default=None, help="also write the metrics to this JSON file")

@@ -26,7 +26,7 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
                    "marginal for dabbing, mixture for pouring)")
     p.add_argument("--spread", default="1", help="scale of the latent draws around their Gaussians' means: 1 (default) "
                    "the paper's sampling, 0 the label's typical trajectories only (one per combination of the how labels left out)")
-    p.add_argument("--emphasis", default=None, help="how far each specified effort label (force, duration, speed) is pushed along its concept axis away from the group's other labels: 1 the paper's sampling, 1.25 (default, measured) a quarter as far again; no other group is pushed")
+    p.add_argument("--emphasis", default=None, help="how far each specified effort label (force, duration, speed) is pushed along its concept axis away from the group's other labels: 1 the paper's sampling; default (measured) 1.25, a quarter as far again, for dabbing and 1.5 for pouring's amount; pouring's cup and side and dabbing's where are not pushed")
     p.add_argument("--rate-hz", type=float, default=10.0, help="control rate in Hz that maps steps to time from start, 0.001 .. 100000 (default 10.0)")
     p.set_defaults(run=run)
 

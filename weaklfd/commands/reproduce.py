@@ -32,7 +32,8 @@ def add_parser(verbs: argparse._SubParsersAction) -> None:
     p.add_argument("--spread", default="1", help="scale of the evaluation's latent draws around their Gaussians' means "
                    "(1, the default: the paper's sampling)")
     p.add_argument("--emphasis", default=None, help="how far the evaluation pushes each specified effort label along its "
-                   "axis away from its group's other labels (1: the paper's sampling; default 1.25, the project's measured choice)")
+                   "axis away from its group's other labels (1: the paper's sampling; default the project's measured choice, "
+                   "1.25 for dabbing and 1.5 for pouring)")
     cpus = os.cpu_count() or 1
     # measured on the 2-core machine: two 1-thread trainings side by side beat one 2-thread training
     p.add_argument("--jobs", default=str(max(1, min(2, cpus))), help=f"runs at the same time, 1 .. 64 (default {max(1, min(2, cpus))}: one per core, at most two)")

@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from weaklfd.conditioning import (
-    COMPLETED_MODALITIES, DEFAULT_COMPLETE, DEFAULT_EMPHASIS, SAMPLERS, default_sampler, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
+    COMPLETED_MODALITIES, DEFAULT_COMPLETE, SAMPLERS, default_emphasis, default_sampler, LabelGaussians, group_emphasis, sample_composition, sample_conditional,
     sample_marginal_product, sample_product, sample_single,
 )
 from weaklfd.label_mixtures import LabelMixtures, NoDemoCodes
@@ -216,7 +216,7 @@ class WeakLabelNet(nn.Module):
     @torch.no_grad()
     def generate(
         self, image: torch.Tensor, spec: dict[int, int], n: int = 1, seed: int = 0, sampler: str | None = None,
-        spread: float = 1.0, emphasis: float = DEFAULT_EMPHASIS, complete: bool = DEFAULT_COMPLETE,
+        spread: float = 1.0, emphasis: float | None = None, complete: bool = DEFAULT_COMPLETE,
     ) -> dict[str, torch.Tensor]:
         """Trajectories for one scene and a specification (Algorithms 1 and 2 of the paper).
 
@@ -235,8 +235,9 @@ class WeakLabelNet(nn.Module):
                 task's default (:attr:`default_sampler`).
             spread: scale of the draws' deviation from their Gaussian's mean (1: the paper; 0: the means).
             emphasis: how far each specified label of a *how* group (the effort modality,
-                :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`) is pushed along its axis away from its group's
-                other labels (1: not at all, the paper's sampling); no other group is pushed.
+                :data:`~weaklfd.conditioning.EMPHASIS_MODALITIES`, unless the group is not ``emphasised``:
+                pouring's side) is pushed along its axis away from its group's other labels (1: not at all, the
+                paper's sampling); no other group is pushed.
             complete: with the ``conditional``, ``product`` and ``marginal`` samplers, give every *how* group
                 (dabbing's force, duration and speed, pouring's side and amount) the specification leaves out one
                 of its labels in each draw (as often as the training demonstrations carry it) and draw the completed
@@ -255,7 +256,7 @@ class WeakLabelNet(nn.Module):
         was_training = self.training
         self.eval()
         generator = torch.Generator().manual_seed(seed)
-        emphasis = group_emphasis(self.schema.groups, spec, emphasis)
+        emphasis = group_emphasis(self.schema.groups, spec, default_emphasis(self.schema.task) if emphasis is None else emphasis)
         draw = lambda full, m: self._latents(full, m, generator, sampler, spread, emphasis)  # noqa: E731
         c = self._completed(spec, n, generator, draw) if complete and spec and sampler not in ("paper", "mixture") else draw(spec, n)
         c = c.to(self.channel_min.device, self.channel_min.dtype)

@@ -1,5 +1,5 @@
 # lightning.pytorch==2.6.6
-seed_everything: 0
+seed_everything: 2
 trainer:
   accelerator: auto
   strategy: auto
@@ -9,7 +9,7 @@ trainer:
   logger:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args:
-      save_dir: /tmp/s49/runs/r4_s0
+      save_dir: /tmp/s49/runs/r4_s2
       name: pouring-vae_weak
       version: v
       prefix: ''

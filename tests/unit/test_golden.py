@@ -123,6 +123,9 @@ def test_every_recipe_computes_the_frozen_loss_terms(recipe):
 
 # exports frozen then and since replaced under models/: the frozen one's weights and examples, kept here
 FROZEN_EXPORTS = {"dabbing": GOLDEN / "exports" / "dabbing", "pouring": GOLDEN / "exports" / "pouring"}
+# draws frozen again when the mixture sampler began to read its demonstrations' codes (its four-label tuples changed),
+# on AVX512 kernels: compared to round-off everywhere
+REFROZEN = {'dabbing-scene-100.png|{"0": 0, "2": 1, "3": 1, "4": 1}|mixture', 'dabbing-scene-101.png|{"0": 0, "2": 1, "3": 1, "4": 1}|mixture'}
 
 
 @pytest.mark.parametrize("task", ["dabbing", "pouring"])
@@ -140,8 +143,9 @@ def test_the_committed_exports_generate_the_frozen_trajectories(task):
         spec = {int(g): l for g, l in s}
         seed = 7 + [json.dumps(x) for x in SPECS[task]].index(json.dumps(dict(s)))
         gen = model.net.generate(image, spec, n=3, seed=seed, sampler=sampler, emphasis=1.0)  # frozen at the paper's draws
+        bitwise = BITWISE and key not in REFROZEN
         torch.testing.assert_close(torch.cat([gen["positions"], gen["efforts"]], -1), expected,
-                                   rtol=0 if BITWISE else ROUND_OFF, atol=0 if BITWISE else 1e-3)
+                                   rtol=0 if bitwise else ROUND_OFF, atol=0 if bitwise else 1e-3)
 
 
 SPECS = {"dabbing": [{}, {"0": 0}, {"2": 1}, {"2": 1, "3": 1, "4": 1}, {"0": 0, "2": 1, "3": 1, "4": 1}],

@@ -16,10 +16,16 @@ class LabelGaussianCallback(L.Callback):
 
     The fit uses ``samples`` draws of q(c | x, i) for each clean (un-augmented) training
     demonstration labelled l in group j, each weighted by the label head's p(y_j = l | c_j) for a
-    model trained with weak labels and uniformly otherwise (it has no heads). The
-    mean of each demonstration's draws and its weak labels are kept too, for the ``mixture``
-    sampler (:mod:`weaklfd.label_mixtures`). The result is module state (buffers), so it is in
-    every checkpoint and export.
+    model trained with weak labels and uniformly otherwise (it has no heads). Each demonstration's
+    code (the posterior's centre, ``regularizer.code``) and its weak labels are kept too, for the
+    ``mixture`` sampler (:mod:`weaklfd.label_mixtures`). The result is module state (buffers), so it
+    is in every checkpoint and export.
+
+    The code is the centre, not the mean of the ``samples`` draws: on the axes tied to no concept
+    the posterior is about as wide as the prior, and a mean of 10 draws sat ~0.3 from the centre there;
+    the decoder reads those axes for how upright the container is held at the ends, and pouring
+    draws around such codes held it upright at both ends in 0.50-0.67 of the draws on three of four
+    VAE-weak seeds, against 0.99-1.00 around the centres (docs/decisions.md, the mixture's centres).
 
     Args:
         samples: posterior draws per demonstration.
@@ -46,7 +52,7 @@ class LabelGaussianCallback(L.Callback):
             _, mean, logvar = net.encode(image, traj)
             c = net.regularizer.posterior(mean, logvar, self.samples, module.global_step, generator)  # (B, S, Z)
             latents.append(c)
-            codes.append(c.mean(1))  # the mixture sampler's code of each demonstration, in the samples' space
+            codes.append(net.regularizer.code(mean, logvar, module.global_step))  # the mixture sampler's centres
             if weak is not None:
                 b, s = c.shape[:2]
                 logits = weak.heads(c.reshape(b * s, -1))  # G x (B*S, L_j)

@@ -133,6 +133,9 @@ def test_the_label_gaussian_callback_stores_each_demonstration_s_code_and_labels
                         torch.full((n,), 240), torch.arange(n))
     LabelGaussianCallback(samples=4).fit(module, demos)
     assert module.net.demo_codes.shape == (n, 8) and torch.equal(module.net.demo_labels, labels)
+    with torch.no_grad():  # each code is the posterior's centre (its mean, for the VAE), not a mean of the 4 draws
+        _, mean, _ = module.net.eval().encode(demos.images.float() / 255.0, demos.trajectories)
+    assert torch.allclose(module.net.demo_codes, mean, atol=1e-5)
     out = module.net.generate(torch.rand(3, 128, 128), {2: 1, 3: 0}, n=5, sampler="mixture")
     assert out["c"].shape == (5, 8) and out["positions"].shape == (5, 240, 7)
 

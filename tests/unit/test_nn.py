@@ -197,3 +197,29 @@ def test_pairwise_dependence_is_the_normalised_hsic_and_sees_a_rotation():
     f = torch.randint(0, 2, (200, 2), generator=g).double() * 2 - 1 + 0.3 * torch.randn(200, 2, generator=g, dtype=torch.float64)
     turn = torch.tensor([[math.cos(0.6), -math.sin(0.6)], [math.sin(0.6), math.cos(0.6)]], dtype=torch.float64)
     assert mean_dependence(f) < 0.02 and mean_dependence(f @ turn.T) > 0.1
+
+
+@pytest.mark.parametrize("family", [GaussianKL, AdversarialUniform, GumbelSoftmaxGroups])
+def test_a_demonstrations_code_is_its_posteriors_centre_where_its_draws_average_to(family):
+    """The mixture sampler draws around ``code``: without the draws' noise, the value many draws average to on every
+    axis of the VAE, near it for the others (the AAE's squashed and the GS's relaxed draws are not linear in it)."""
+    reg = family()
+    reg.build(8, SIZES, AXES)
+    gen = torch.Generator().manual_seed(0)
+    mean, logvar = torch.randn(4, 8, generator=gen) * 0.5, torch.full((4, 8), -1.0)
+    logvar[:, 5:] = 0.0  # the free axes' posterior as wide as the prior
+    code = reg.code(mean, logvar, 0)
+    assert code.shape == (4, 8)
+    assert torch.equal(code, reg.code(mean, logvar, 0))  # no noise: the same every call
+    draws = reg.posterior(mean, logvar, 20000, 0, gen).mean(1)
+    assert torch.allclose(draws, code, atol=0.1 if family is GaussianKL else 0.25)
+    ten = reg.posterior(mean, logvar, 10, 0, gen).mean(1)  # what the mixture once drew around
+    assert (ten[:, 5:] - code[:, 5:]).abs().mean() > 0.1  # 10 draws' mean sits off the centre on the free axes
+    if family is GaussianKL:
+        assert torch.equal(code, mean)
+    if family is AdversarialUniform:
+        assert code.abs().max() <= 1.0
+    if family is GumbelSoftmaxGroups:  # each group's axis: its label probabilities times the label codes (-1, +1)
+        probs = [lg.softmax(-1) for lg in reg._logits(mean, logvar)]
+        assert torch.allclose(code[:, AXES[0]], probs[0] @ torch.tensor([-1.0, 1.0]))
+        assert torch.equal(code[:, 5:], mean[:, 5:])

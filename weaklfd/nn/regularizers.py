@@ -69,6 +69,11 @@ class LatentRegularizer(nn.Module):
         """(B, Z) posterior parameters -> (B, n, Z) samples of q(c | x, i), without gradients."""
         raise NotImplementedError
 
+    def code(self, mean: torch.Tensor, logvar: torch.Tensor, step: int) -> torch.Tensor:
+        """(B, Z) posterior parameters -> (B, Z) the demonstration's code: the posterior's centre, in the samples'
+        space, without their noise (the ``mixture`` sampler draws around it, :mod:`weaklfd.label_mixtures`)."""
+        raise NotImplementedError
+
     def prior(self, n: int, generator: torch.Generator | None = None) -> torch.Tensor:
         """(n, Z) samples of the prior p(c)."""
         raise NotImplementedError
@@ -95,6 +100,9 @@ class GaussianKL(LatentRegularizer):
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
         return mean[:, None] + (0.5 * logvar).exp()[:, None] * eps
+
+    def code(self, mean, logvar, step):
+        return mean
 
     def prior(self, n, generator=None):
         return torch.randn(n, self.latent_dim, generator=generator)
@@ -128,6 +136,9 @@ class AdversarialUniform(LatentRegularizer):
     def posterior(self, mean, logvar, n, step, generator=None):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
         return self._squash(mean[:, None] + (0.5 * logvar).exp()[:, None] * eps)
+
+    def code(self, mean, logvar, step):
+        return self._squash(mean)  # the squashed Gaussian's median
 
     def prior(self, n, generator=None):
         return self.low + (self.high - self.low) * torch.rand(n, self.latent_dim, generator=generator)
@@ -217,6 +228,9 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         tau = self.temperature(step)
         onehots = [self._relaxed(lg[:, None], tau, (lg.shape[0], n, lg.shape[1]), generator) for lg in self._logits(mean, logvar)]
         return self._embed(c, onehots)
+
+    def code(self, mean, logvar, step):
+        return self._embed(mean, [lg.softmax(-1) for lg in self._logits(mean, logvar)])  # each group's expected label code
 
     def prior(self, n, generator=None):
         c = torch.randn(n, self.latent_dim, generator=generator)

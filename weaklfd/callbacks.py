@@ -52,7 +52,7 @@ class LabelGaussianCallback(L.Callback):
             _, mean, logvar = net.encode(image, traj)
             c = net.regularizer.posterior(mean, logvar, self.samples, module.global_step, generator)  # (B, S, Z)
             latents.append(c)
-            codes.append(net.regularizer.code(mean, logvar, module.global_step))  # the mixture sampler's centres
+            codes.append(net.regularizer.code(mean, logvar))  # the mixture sampler's centres
             if weak is not None:
                 b, s = c.shape[:2]
                 logits = weak.heads(c.reshape(b * s, -1))  # G x (B*S, L_j)

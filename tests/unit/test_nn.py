@@ -208,9 +208,9 @@ def test_a_demonstrations_code_is_its_posteriors_centre_where_its_draws_average_
     gen = torch.Generator().manual_seed(0)
     mean, logvar = torch.randn(4, 8, generator=gen) * 0.5, torch.full((4, 8), -1.0)
     logvar[:, 5:] = 0.0  # the free axes' posterior as wide as the prior
-    code = reg.code(mean, logvar, 0)
+    code = reg.code(mean, logvar)
     assert code.shape == (4, 8)
-    assert torch.equal(code, reg.code(mean, logvar, 0))  # no noise: the same every call
+    assert torch.equal(code, reg.code(mean, logvar))  # no noise: the same every call
     draws = reg.posterior(mean, logvar, 20000, 0, gen).mean(1)
     assert torch.allclose(draws, code, atol=0.1 if family is GaussianKL else 0.25)
     ten = reg.posterior(mean, logvar, 10, 0, gen).mean(1)  # what the mixture once drew around

@@ -69,7 +69,7 @@ class LatentRegularizer(nn.Module):
         """(B, Z) posterior parameters -> (B, n, Z) samples of q(c | x, i), without gradients."""
         raise NotImplementedError
 
-    def code(self, mean: torch.Tensor, logvar: torch.Tensor, step: int) -> torch.Tensor:
+    def code(self, mean: torch.Tensor, logvar: torch.Tensor) -> torch.Tensor:
         """(B, Z) posterior parameters -> (B, Z) the demonstration's code: the posterior's centre, in the samples'
         space, without their noise (the ``mixture`` sampler draws around it, :mod:`weaklfd.label_mixtures`)."""
         raise NotImplementedError
@@ -101,7 +101,7 @@ class GaussianKL(LatentRegularizer):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
         return mean[:, None] + (0.5 * logvar).exp()[:, None] * eps
 
-    def code(self, mean, logvar, step):
+    def code(self, mean, logvar):
         return mean
 
     def prior(self, n, generator=None):
@@ -137,7 +137,7 @@ class AdversarialUniform(LatentRegularizer):
         eps = _noise((mean.shape[0], n, mean.shape[1]), mean, generator)
         return self._squash(mean[:, None] + (0.5 * logvar).exp()[:, None] * eps)
 
-    def code(self, mean, logvar, step):
+    def code(self, mean, logvar):
         return self._squash(mean)  # the squashed Gaussian's median
 
     def prior(self, n, generator=None):
@@ -229,7 +229,7 @@ class GumbelSoftmaxGroups(LatentRegularizer):
         onehots = [self._relaxed(lg[:, None], tau, (lg.shape[0], n, lg.shape[1]), generator) for lg in self._logits(mean, logvar)]
         return self._embed(c, onehots)
 
-    def code(self, mean, logvar, step):
+    def code(self, mean, logvar):
         return self._embed(mean, [lg.softmax(-1) for lg in self._logits(mean, logvar)])  # each group's expected label code
 
     def prior(self, n, generator=None):
